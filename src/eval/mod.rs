@@ -1,0 +1,1 @@
+//! Tracking and classification metrics against ground truth.

@@ -1,0 +1,1 @@
+//! MOTChallenge text formats: ground truth and tracker output.

@@ -1,0 +1,1 @@
+//! The synthetic camera as a [`super::FrameSource`].

@@ -1,0 +1,2 @@
+//! The synthetic camera: a deterministic renderer of grey surveillance scenes with exact
+//! ground truth.

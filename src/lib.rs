@@ -11,8 +11,14 @@
 //!   threads, no clock reads.
 //! - [`mot`]: MOTChallenge text formats (ground truth and tracker output).
 //! - [`eval`]: CLEAR MOT, IDF1 and classification accuracy against ground truth.
+//! - [`config`]: the daemon's typed configuration (`config/vigil.toml`).
+//! - [`daemon`]: capture thread, pipeline thread, shared state, service integration.
+//! - [`api`]: the HTTP/JSON and websocket API (axum).
 
+pub mod api;
+pub mod config;
 pub mod core;
+pub mod daemon;
 pub mod eval;
 pub mod frame;
 pub mod mot;

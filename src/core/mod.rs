@@ -39,6 +39,30 @@ pub enum CoreError {
     },
 }
 
+/// Every parameter of the core, as the `[core]` section of `config/vigil.toml`.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CoreConfig {}
+
+impl CoreConfig {
+    /// Every invalid value, each as `key.path: what is wrong` (paths relative to `[core]`).
+    pub fn validate(&self) -> Vec<String> {
+        Vec::new()
+    }
+}
+
+/// The classifier's class models (§3.2): data, loaded from `classifier.toml` by the caller
+/// or built in.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct ClassifierModel {}
+
+impl ClassifierModel {
+    /// The model shipped with vigil (`config/classifier.toml`, compiled in).
+    pub fn builtin() -> Self {
+        ClassifierModel::default()
+    }
+}
+
 /// The vision core's state for one camera.
 pub struct Core {
     output: CoreOutput,
@@ -46,7 +70,7 @@ pub struct Core {
 }
 
 impl Core {
-    pub fn new() -> Self {
+    pub fn new(_config: CoreConfig, _model: ClassifierModel) -> Self {
         Core {
             output: CoreOutput::default(),
             size: None,
@@ -88,6 +112,6 @@ impl Core {
 
 impl Default for Core {
     fn default() -> Self {
-        Core::new()
+        Core::new(CoreConfig::default(), ClassifierModel::builtin())
     }
 }

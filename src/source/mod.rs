@@ -1,7 +1,9 @@
 //! Frame sources: everything that produces frames, behind one trait so the daemon, `replay`
 //! and the tests cannot tell a camera from a file or the synthetic camera.
 
+pub mod convert;
 pub mod synthetic;
+pub mod v4l2;
 pub mod y4m;
 
 use std::fmt;

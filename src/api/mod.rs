@@ -1,0 +1,1 @@
+//! The HTTP/JSON and websocket API.

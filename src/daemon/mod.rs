@@ -1,0 +1,1 @@
+//! The daemon: capture thread, pipeline thread, shared state, service integration.

@@ -1,0 +1,1 @@
+//! V4L2 capture (crate `v4l`): format negotiation, mmap streaming, reconnect.

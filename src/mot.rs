@@ -1,1 +1,271 @@
 //! MOTChallenge text formats: ground truth and tracker output.
+//!
+//! Ground truth (MOT17 style, as `vigil synth` writes it):
+//! `frame,id,left,top,width,height,flag,class,visibility`, frame 1-based, `flag` 0 marks a
+//! don't-care box, class 1 = person, 3 = vehicle.
+//! Tracker output (as `vigil replay --mot` writes it):
+//! `frame,id,left,top,width,height,conf,class,-1,-1`.
+
+use std::fmt::Write as _;
+
+/// A box in MOTChallenge form: left, top, width, height in pixels.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct MotBox {
+    pub left: f64,
+    pub top: f64,
+    pub width: f64,
+    pub height: f64,
+}
+
+impl MotBox {
+    /// Intersection over union (0 when either box is empty).
+    pub fn iou(&self, other: &MotBox) -> f64 {
+        let ix = (self.left + self.width).min(other.left + other.width) - self.left.max(other.left);
+        let iy = (self.top + self.height).min(other.top + other.height) - self.top.max(other.top);
+        if ix <= 0.0 || iy <= 0.0 {
+            return 0.0;
+        }
+        let inter = ix * iy;
+        let union = self.width * self.height + other.width * other.height - inter;
+        if union <= 0.0 { 0.0 } else { inter / union }
+    }
+}
+
+/// MOT class numbers vigil uses.
+pub const CLASS_PERSON: u32 = 1;
+pub const CLASS_VEHICLE: u32 = 3;
+
+/// One ground-truth row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GtRow {
+    /// 1-based frame number.
+    pub frame: u64,
+    pub id: u64,
+    pub bbox: MotBox,
+    /// 0 marks a don't-care box.
+    pub flag: u32,
+    pub class: u32,
+    /// Visible share of the object (0-1).
+    pub visibility: f64,
+}
+
+/// One tracker output row.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PredRow {
+    /// 1-based frame number.
+    pub frame: u64,
+    pub id: u64,
+    pub bbox: MotBox,
+    pub conf: f64,
+    pub class: u32,
+}
+
+/// A malformed line, named by file and line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{file}:{line}: {message}")]
+pub struct MotError {
+    pub file: String,
+    pub line: usize,
+    pub message: String,
+}
+
+fn fields<'a>(
+    text: &'a str,
+    file: &str,
+    lineno: usize,
+    min: usize,
+) -> Result<Vec<&'a str>, MotError> {
+    let f: Vec<&str> = text.split(',').map(str::trim).collect();
+    if f.len() < min {
+        return Err(MotError {
+            file: file.to_string(),
+            line: lineno,
+            message: format!(
+                "expected at least {min} comma-separated fields, found {}",
+                f.len()
+            ),
+        });
+    }
+    Ok(f)
+}
+
+fn num<T: std::str::FromStr>(
+    f: &[&str],
+    i: usize,
+    what: &str,
+    file: &str,
+    lineno: usize,
+) -> Result<T, MotError> {
+    f[i].parse::<T>().map_err(|_| MotError {
+        file: file.to_string(),
+        line: lineno,
+        message: format!("field {} ({what}) is not a number: {:?}", i + 1, f[i]),
+    })
+}
+
+/// Integers in MOT files are sometimes written as floats (`1.0`); accept both.
+fn int(f: &[&str], i: usize, what: &str, file: &str, lineno: usize) -> Result<u64, MotError> {
+    let v: f64 = num(f, i, what, file, lineno)?;
+    if v < 0.0 || v.fract() != 0.0 {
+        return Err(MotError {
+            file: file.to_string(),
+            line: lineno,
+            message: format!(
+                "field {} ({what}) is not a non-negative integer: {:?}",
+                i + 1,
+                f[i]
+            ),
+        });
+    }
+    Ok(v as u64)
+}
+
+fn parse_box(f: &[&str], file: &str, lineno: usize) -> Result<MotBox, MotError> {
+    Ok(MotBox {
+        left: num(f, 2, "left", file, lineno)?,
+        top: num(f, 3, "top", file, lineno)?,
+        width: num(f, 4, "width", file, lineno)?,
+        height: num(f, 5, "height", file, lineno)?,
+    })
+}
+
+fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
+}
+
+/// Parses ground truth. Missing `flag`, `class` or `visibility` columns default to 1, 1, 1.
+pub fn parse_gt(text: &str, file: &str) -> Result<Vec<GtRow>, MotError> {
+    lines(text)
+        .map(|(n, l)| {
+            let f = fields(l, file, n, 6)?;
+            Ok(GtRow {
+                frame: int(&f, 0, "frame", file, n)?,
+                id: int(&f, 1, "id", file, n)?,
+                bbox: parse_box(&f, file, n)?,
+                flag: if f.len() > 6 {
+                    int(&f, 6, "flag", file, n)? as u32
+                } else {
+                    1
+                },
+                class: if f.len() > 7 {
+                    int(&f, 7, "class", file, n)? as u32
+                } else {
+                    CLASS_PERSON
+                },
+                visibility: if f.len() > 8 {
+                    num(&f, 8, "visibility", file, n)?
+                } else {
+                    1.0
+                },
+            })
+        })
+        .collect()
+}
+
+/// Parses tracker output. A missing class column reads as 0 (unknown).
+pub fn parse_pred(text: &str, file: &str) -> Result<Vec<PredRow>, MotError> {
+    lines(text)
+        .map(|(n, l)| {
+            let f = fields(l, file, n, 6)?;
+            Ok(PredRow {
+                frame: int(&f, 0, "frame", file, n)?,
+                id: int(&f, 1, "id", file, n)?,
+                bbox: parse_box(&f, file, n)?,
+                conf: if f.len() > 6 {
+                    num(&f, 6, "conf", file, n)?
+                } else {
+                    1.0
+                },
+                class: if f.len() > 7 {
+                    num::<f64>(&f, 7, "class", file, n)?.max(0.0) as u32
+                } else {
+                    0
+                },
+            })
+        })
+        .collect()
+}
+
+/// Appends a ground-truth row (newline included).
+pub fn write_gt_row(out: &mut String, r: &GtRow) {
+    let b = &r.bbox;
+    let _ = writeln!(
+        out,
+        "{},{},{},{},{},{},{},{},{:.3}",
+        r.frame, r.id, b.left, b.top, b.width, b.height, r.flag, r.class, r.visibility
+    );
+}
+
+/// Appends a tracker output row (newline included).
+pub fn write_pred_row(out: &mut String, r: &PredRow) {
+    let b = &r.bbox;
+    let _ = writeln!(
+        out,
+        "{},{},{},{},{},{},{:.3},{},-1,-1",
+        r.frame, r.id, b.left, b.top, b.width, b.height, r.conf, r.class
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gt_round_trip() {
+        let row = GtRow {
+            frame: 3,
+            id: 7,
+            bbox: MotBox {
+                left: 10.0,
+                top: 20.0,
+                width: 5.0,
+                height: 12.0,
+            },
+            flag: 1,
+            class: CLASS_VEHICLE,
+            visibility: 0.5,
+        };
+        let mut s = String::new();
+        write_gt_row(&mut s, &row);
+        assert_eq!(s, "3,7,10,20,5,12,1,3,0.500\n");
+        assert_eq!(parse_gt(&s, "gt.txt").unwrap(), vec![row]);
+    }
+
+    #[test]
+    fn bad_line_names_file_and_line() {
+        let err = parse_gt("1,1,0,0,4,4,1,1,1\n2,x,0,0,4,4\n", "gt.txt").unwrap_err();
+        assert_eq!(err.line, 2);
+        assert!(
+            err.to_string().starts_with("gt.txt:2: field 2 (id)"),
+            "{err}"
+        );
+        assert!(
+            parse_pred("1,2,3\n", "p.txt")
+                .unwrap_err()
+                .to_string()
+                .contains("p.txt:1")
+        );
+    }
+
+    #[test]
+    fn iou_of_boxes() {
+        let a = MotBox {
+            left: 0.0,
+            top: 0.0,
+            width: 10.0,
+            height: 10.0,
+        };
+        let b = MotBox {
+            left: 5.0,
+            top: 0.0,
+            width: 10.0,
+            height: 10.0,
+        };
+        assert!((a.iou(&b) - 50.0 / 150.0).abs() < 1e-12);
+        assert_eq!(a.iou(&MotBox { left: 20.0, ..a }), 0.0);
+        assert_eq!(a.iou(&a), 1.0);
+    }
+}

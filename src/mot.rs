@@ -18,16 +18,29 @@ pub struct MotBox {
 }
 
 impl MotBox {
-    /// Intersection over union (0 when either box is empty).
+    /// Intersection over union (0 when the boxes do not overlap). Computed from the corners,
+    /// in the same order of operations as py-motmetrics, so that a pair at the threshold
+    /// falls on the same side of it in both.
     pub fn iou(&self, other: &MotBox) -> f64 {
-        let ix = (self.left + self.width).min(other.left + other.width) - self.left.max(other.left);
-        let iy = (self.top + self.height).min(other.top + other.height) - self.top.max(other.top);
-        if ix <= 0.0 || iy <= 0.0 {
+        let (a_min, a_max) = self.corners();
+        let (b_min, b_max) = other.corners();
+        let ix = (a_max.0.min(b_max.0) - a_min.0.max(b_min.0)).max(0.0);
+        let iy = (a_max.1.min(b_max.1) - a_min.1.max(b_min.1)).max(0.0);
+        let inter = ix * iy;
+        if inter == 0.0 {
             return 0.0;
         }
-        let inter = ix * iy;
-        let union = self.width * self.height + other.width * other.height - inter;
-        if union <= 0.0 { 0.0 } else { inter / union }
+        let area =
+            |min: (f64, f64), max: (f64, f64)| (max.0 - min.0).max(0.0) * (max.1 - min.1).max(0.0);
+        inter / (area(a_min, a_max) + area(b_min, b_max) - inter)
+    }
+
+    /// Top-left and bottom-right corners.
+    fn corners(&self) -> ((f64, f64), (f64, f64)) {
+        (
+            (self.left, self.top),
+            (self.left + self.width, self.top + self.height),
+        )
     }
 }
 
@@ -120,13 +133,53 @@ fn int(f: &[&str], i: usize, what: &str, file: &str, lineno: usize) -> Result<u6
     Ok(v as u64)
 }
 
+/// A finite coordinate (Rust parses `nan` and `inf` as numbers; a box cannot use them).
+fn coord(f: &[&str], i: usize, what: &str, file: &str, lineno: usize) -> Result<f64, MotError> {
+    let v: f64 = num(f, i, what, file, lineno)?;
+    if !v.is_finite() {
+        return Err(MotError {
+            file: file.to_string(),
+            line: lineno,
+            message: format!(
+                "field {} ({what}) is not a finite number: {:?}",
+                i + 1,
+                f[i]
+            ),
+        });
+    }
+    Ok(v)
+}
+
 fn parse_box(f: &[&str], file: &str, lineno: usize) -> Result<MotBox, MotError> {
-    Ok(MotBox {
-        left: num(f, 2, "left", file, lineno)?,
-        top: num(f, 3, "top", file, lineno)?,
-        width: num(f, 4, "width", file, lineno)?,
-        height: num(f, 5, "height", file, lineno)?,
-    })
+    let b = MotBox {
+        left: coord(f, 2, "left", file, lineno)?,
+        top: coord(f, 3, "top", file, lineno)?,
+        width: coord(f, 4, "width", file, lineno)?,
+        height: coord(f, 5, "height", file, lineno)?,
+    };
+    if b.width < 0.0 || b.height < 0.0 {
+        return Err(MotError {
+            file: file.to_string(),
+            line: lineno,
+            message: format!("box has a negative size ({} x {})", b.width, b.height),
+        });
+    }
+    Ok(b)
+}
+
+/// A frame lists each id once (MOTChallenge's devkit rejects duplicates too).
+fn check_unique(file: &str, rows: impl Iterator<Item = (usize, u64, u64)>) -> Result<(), MotError> {
+    let mut first_line = std::collections::HashMap::new();
+    for (line, frame, id) in rows {
+        if let Some(first) = first_line.insert((frame, id), line) {
+            return Err(MotError {
+                file: file.to_string(),
+                line,
+                message: format!("id {id} appears twice in frame {frame} (first on line {first})"),
+            });
+        }
+    }
+    Ok(())
 }
 
 fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
@@ -138,10 +191,10 @@ fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
 
 /// Parses ground truth. Missing `flag`, `class` or `visibility` columns default to 1, 1, 1.
 pub fn parse_gt(text: &str, file: &str) -> Result<Vec<GtRow>, MotError> {
-    lines(text)
+    let rows = lines(text)
         .map(|(n, l)| {
             let f = fields(l, file, n, 6)?;
-            Ok(GtRow {
+            let row = GtRow {
                 frame: int(&f, 0, "frame", file, n)?,
                 id: int(&f, 1, "id", file, n)?,
                 bbox: parse_box(&f, file, n)?,
@@ -160,17 +213,20 @@ pub fn parse_gt(text: &str, file: &str) -> Result<Vec<GtRow>, MotError> {
                 } else {
                     1.0
                 },
-            })
+            };
+            Ok((n, row))
         })
-        .collect()
+        .collect::<Result<Vec<_>, MotError>>()?;
+    check_unique(file, rows.iter().map(|(n, r)| (*n, r.frame, r.id)))?;
+    Ok(rows.into_iter().map(|(_, r)| r).collect())
 }
 
 /// Parses tracker output. A missing class column reads as 0 (unknown).
 pub fn parse_pred(text: &str, file: &str) -> Result<Vec<PredRow>, MotError> {
-    lines(text)
+    let rows = lines(text)
         .map(|(n, l)| {
             let f = fields(l, file, n, 6)?;
-            Ok(PredRow {
+            let row = PredRow {
                 frame: int(&f, 0, "frame", file, n)?,
                 id: int(&f, 1, "id", file, n)?,
                 bbox: parse_box(&f, file, n)?,
@@ -184,9 +240,12 @@ pub fn parse_pred(text: &str, file: &str) -> Result<Vec<PredRow>, MotError> {
                 } else {
                     0
                 },
-            })
+            };
+            Ok((n, row))
         })
-        .collect()
+        .collect::<Result<Vec<_>, MotError>>()?;
+    check_unique(file, rows.iter().map(|(n, r)| (*n, r.frame, r.id)))?;
+    Ok(rows.into_iter().map(|(_, r)| r).collect())
 }
 
 /// Appends a ground-truth row (newline included).

@@ -1,7 +1,10 @@
 #!/usr/bin/env python3
 """Prints py-motmetrics' scores for a ground-truth / tracker-output pair as JSON.
 
-    motmetrics_eval.py GT.txt PRED.txt [IOU]
+    motmetrics_eval.py [--iou T] GT.txt PRED.txt [GT2.txt PRED2.txt ...]
+
+With one pair it prints that pair's scores; with several, {"combined": ...}: py-motmetrics'
+OVERALL row, which sums the counts of all sequences before computing ratios.
 
 The reference `vigil eval` is checked against (tests/eval_motmetrics.rs). Don't-care ground
 truth (flag 0) is handled as the MOTChallenge devkit handles distractors, with py-motmetrics'
@@ -45,24 +48,38 @@ def drop_dont_care(gt, dt, max_dist):
     return gt[gt["Confidence"] != 0], dt.drop(index=todrop), len(todrop)
 
 
+NAMES = [
+    "mota", "motp", "idf1", "idp", "idr", "num_switches", "num_false_positives",
+    "num_misses", "num_fragmentations", "precision", "recall", "num_unique_objects",
+    "mostly_tracked", "partially_tracked", "mostly_lost", "num_objects",
+    "num_predictions", "num_detections", "idtp", "idfp", "idfn",
+]
+
+
 def main():
-    gt_path, pred_path = sys.argv[1], sys.argv[2]
-    iou = float(sys.argv[3]) if len(sys.argv) > 3 else 0.5
+    args = sys.argv[1:]
+    iou = 0.5
+    if args[:1] == ["--iou"]:
+        iou = float(args[1])
+        args = args[2:]
+    if not args or len(args) % 2:
+        sys.exit("usage: motmetrics_eval.py [--iou T] GT PRED [GT PRED ...]")
     max_dist = 1.0 - iou
-    gt = mm.io.loadtxt(gt_path, fmt="mot16")
-    dt = mm.io.loadtxt(pred_path, fmt="mot16")
-    gt, dt, ignored = drop_dont_care(gt, dt, max_dist)
-    acc = mm.utils.compare_to_groundtruth(gt, dt, "iou", distth=max_dist)
-    names = [
-        "mota", "motp", "idf1", "idp", "idr", "num_switches", "num_false_positives",
-        "num_misses", "num_fragmentations", "precision", "recall", "num_unique_objects",
-        "mostly_tracked", "partially_tracked", "mostly_lost", "num_objects",
-        "num_predictions", "num_detections", "idtp", "idfp", "idfn",
-    ]
-    summary = mm.metrics.create().compute(acc, metrics=names, name="seq")
-    out = {name: float(summary[name].iloc[0]) for name in names}
+    accs, ignored = [], 0
+    for gt_path, pred_path in zip(args[0::2], args[1::2]):
+        gt = mm.io.loadtxt(gt_path, fmt="mot16")
+        dt = mm.io.loadtxt(pred_path, fmt="mot16")
+        gt, dt, dropped = drop_dont_care(gt, dt, max_dist)
+        ignored += dropped
+        accs.append(mm.utils.compare_to_groundtruth(gt, dt, "iou", distth=max_dist))
+    names = [str(i) for i in range(len(accs))]
+    summary = mm.metrics.create().compute_many(
+        accs, metrics=NAMES, names=names, generate_overall=len(accs) > 1
+    )
+    row = summary.loc["OVERALL" if len(accs) > 1 else "0"]
+    out = {name: float(row[name]) for name in NAMES}
     out["ignored_predictions"] = ignored
-    print(json.dumps(out))
+    print(json.dumps(out if len(accs) == 1 else {"combined": out}))
 
 
 if __name__ == "__main__":

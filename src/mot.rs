@@ -189,7 +189,25 @@ fn lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
         .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'))
 }
 
-/// Parses ground truth. Missing `flag`, `class` or `visibility` columns default to 1, 1, 1.
+/// A class number; `-1` (MOT15 and most tracker output: "no class") reads as 0, unknown.
+fn class(f: &[&str], i: usize, file: &str, lineno: usize) -> Result<u32, MotError> {
+    let v: f64 = num(f, i, "class", file, lineno)?;
+    if v < 0.0 {
+        return Ok(0);
+    }
+    small_int(f, i, "class", file, lineno)
+}
+
+fn small_int(f: &[&str], i: usize, what: &str, file: &str, lineno: usize) -> Result<u32, MotError> {
+    u32::try_from(int(f, i, what, file, lineno)?).map_err(|_| MotError {
+        file: file.to_string(),
+        line: lineno,
+        message: format!("field {} ({what}) is out of range: {:?}", i + 1, f[i]),
+    })
+}
+
+/// Parses ground truth. Missing `flag`, `class` or `visibility` columns default to 1, 1, 1;
+/// a class of `-1` reads as 0 (unknown).
 pub fn parse_gt(text: &str, file: &str) -> Result<Vec<GtRow>, MotError> {
     let rows = lines(text)
         .map(|(n, l)| {
@@ -199,12 +217,12 @@ pub fn parse_gt(text: &str, file: &str) -> Result<Vec<GtRow>, MotError> {
                 id: int(&f, 1, "id", file, n)?,
                 bbox: parse_box(&f, file, n)?,
                 flag: if f.len() > 6 {
-                    int(&f, 6, "flag", file, n)? as u32
+                    small_int(&f, 6, "flag", file, n)?
                 } else {
                     1
                 },
                 class: if f.len() > 7 {
-                    int(&f, 7, "class", file, n)? as u32
+                    class(&f, 7, file, n)?
                 } else {
                     CLASS_PERSON
                 },
@@ -221,7 +239,7 @@ pub fn parse_gt(text: &str, file: &str) -> Result<Vec<GtRow>, MotError> {
     Ok(rows.into_iter().map(|(_, r)| r).collect())
 }
 
-/// Parses tracker output. A missing class column reads as 0 (unknown).
+/// Parses tracker output. A missing class column, or `-1`, reads as 0 (unknown).
 pub fn parse_pred(text: &str, file: &str) -> Result<Vec<PredRow>, MotError> {
     let rows = lines(text)
         .map(|(n, l)| {
@@ -236,7 +254,7 @@ pub fn parse_pred(text: &str, file: &str) -> Result<Vec<PredRow>, MotError> {
                     1.0
                 },
                 class: if f.len() > 7 {
-                    num::<f64>(&f, 7, "class", file, n)?.max(0.0) as u32
+                    class(&f, 7, file, n)?
                 } else {
                     0
                 },
@@ -307,6 +325,47 @@ mod tests {
                 .to_string()
                 .contains("p.txt:1")
         );
+    }
+
+    #[test]
+    fn mot15_and_tracker_conventions() {
+        // MOT15 ground truth: conf 1 as the flag, class -1; floats for integers.
+        let g = parse_gt("1.0,2,10.5,20,5,12,1,-1,-1\n", "gt.txt").unwrap();
+        assert_eq!((g[0].frame, g[0].id, g[0].flag, g[0].class), (1, 2, 1, 0));
+        assert_eq!(g[0].bbox.left, 10.5);
+        let p = parse_pred("3,4,1,2,3,4,0.9,-1,-1,-1\n3,5,1,2,3,4\n", "p.txt").unwrap();
+        assert_eq!((p[0].class, p[0].conf, p[1].class), (0, 0.9, 0));
+        let e = parse_gt("1,1,0,0,4,4,1,1.5\n", "gt.txt").unwrap_err();
+        assert!(
+            e.message
+                .contains("field 8 (class) is not a non-negative integer"),
+            "{e}"
+        );
+        let e = parse_gt("1,1,0,0,4,4,99999999999\n", "gt.txt").unwrap_err();
+        assert!(e.message.contains("field 7 (flag) is out of range"), "{e}");
+    }
+
+    #[test]
+    fn bad_boxes_and_duplicates() {
+        let e = parse_pred("1,1,0,0,-4,4\n", "p.txt").unwrap_err();
+        assert!(
+            e.to_string()
+                .starts_with("p.txt:1: box has a negative size"),
+            "{e}"
+        );
+        let e = parse_pred("1,1,inf,0,4,4\n", "p.txt").unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("field 3 (left) is not a finite number"),
+            "{e}"
+        );
+        let e = parse_pred(
+            "# comment\n1,1,0,0,4,4\n2,1,0,0,4,4\n1,1,9,9,4,4\n",
+            "p.txt",
+        )
+        .unwrap_err();
+        assert_eq!(e.line, 4);
+        assert!(e.message.contains("first on line 2"), "{e}");
     }
 
     #[test]

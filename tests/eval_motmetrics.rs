@@ -408,7 +408,8 @@ fn json_of(cmd: &mut Command, what: &str) -> serde_json::Value {
     })
 }
 
-/// py-motmetrics' scores for `pairs` of (gt, pred) files: the one pair's, or the combined.
+/// py-motmetrics' scores for `pairs` of (gt, pred) files: `sequences` (one per pair) and
+/// `combined`.
 fn motmetrics(pairs: &[(PathBuf, PathBuf)], iou: f64) -> serde_json::Value {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/support/motmetrics_eval.py");
     let mut cmd = Command::new("python3");
@@ -416,18 +417,13 @@ fn motmetrics(pairs: &[(PathBuf, PathBuf)], iou: f64) -> serde_json::Value {
     for (gt, pred) in pairs {
         cmd.arg(gt).arg(pred);
     }
-    let out = json_of(
+    json_of(
         &mut cmd,
         "python3 tests/support/motmetrics_eval.py (needs motmetrics: .ci/ensure-deps test)",
-    );
-    if pairs.len() > 1 {
-        out["combined"].clone()
-    } else {
-        out
-    }
+    )
 }
 
-/// `vigil eval --json`'s scores for the same.
+/// `vigil eval --json` on `pairs`: the one pair's scores, or the combined ones.
 fn vigil_eval(pairs: &[(PathBuf, PathBuf)], iou: f64) -> serde_json::Value {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_vigil"));
     cmd.args(["eval", "--json", "--iou"]).arg(iou.to_string());
@@ -442,44 +438,70 @@ fn vigil_eval(pairs: &[(PathBuf, PathBuf)], iou: f64) -> serde_json::Value {
     }
 }
 
-fn num(v: &serde_json::Value, key: &str) -> f64 {
-    v[key]
-        .as_f64()
-        .unwrap_or_else(|| panic!("{key} missing or not a number in {v}"))
+/// A score; `None` where it is undefined (JSON null: a ratio with denominator 0).
+fn num(v: &serde_json::Value, key: &str) -> Option<f64> {
+    match &v[key] {
+        serde_json::Value::Null => None,
+        x => Some(
+            x.as_f64()
+                .unwrap_or_else(|| panic!("{key} missing or not a number in {v}")),
+        ),
+    }
 }
 
-fn compare(name: &str, pairs: &[(PathBuf, PathBuf)], iou: f64) {
-    let mm = motmetrics(pairs, iou);
-    let ours = vigil_eval(pairs, iou);
-    let expected: [(&str, f64); 19] = [
-        ("mota", num(&mm, "mota")),
+/// The scores vigil should report, from py-motmetrics' (same names as `vigil eval --json`).
+fn expected(mm: &serde_json::Value) -> [(&'static str, Option<f64>); 19] {
+    [
+        ("mota", num(mm, "mota")),
         // py-motmetrics' motp is the mean distance 1 − IoU; vigil's is the mean IoU.
-        ("motp", 1.0 - num(&mm, "motp")),
-        ("idf1", num(&mm, "idf1")),
-        ("idp", num(&mm, "idp")),
-        ("idr", num(&mm, "idr")),
-        ("idsw", num(&mm, "num_switches")),
-        ("fp", num(&mm, "num_false_positives")),
-        ("fn", num(&mm, "num_misses")),
-        ("frag", num(&mm, "num_fragmentations")),
-        ("precision", num(&mm, "precision")),
-        ("recall", num(&mm, "recall")),
-        ("gt_tracks", num(&mm, "num_unique_objects")),
-        ("mostly_tracked", num(&mm, "mostly_tracked")),
-        ("partially_tracked", num(&mm, "partially_tracked")),
-        ("mostly_lost", num(&mm, "mostly_lost")),
-        ("gt", num(&mm, "num_objects")),
-        ("pred", num(&mm, "num_predictions")),
-        ("tp", num(&mm, "num_detections")),
-        ("ignored_pred", num(&mm, "ignored_predictions")),
-    ];
-    for (key, want) in expected {
-        let got = num(&ours, key);
+        ("motp", num(mm, "motp").map(|d| 1.0 - d)),
+        ("idf1", num(mm, "idf1")),
+        ("idp", num(mm, "idp")),
+        ("idr", num(mm, "idr")),
+        ("idsw", num(mm, "num_switches")),
+        ("fp", num(mm, "num_false_positives")),
+        ("fn", num(mm, "num_misses")),
+        ("frag", num(mm, "num_fragmentations")),
+        ("precision", num(mm, "precision")),
+        ("recall", num(mm, "recall")),
+        ("gt_tracks", num(mm, "num_unique_objects")),
+        ("mostly_tracked", num(mm, "mostly_tracked")),
+        ("partially_tracked", num(mm, "partially_tracked")),
+        ("mostly_lost", num(mm, "mostly_lost")),
+        ("gt", num(mm, "num_objects")),
+        ("pred", num(mm, "num_predictions")),
+        ("tp", num(mm, "num_detections")),
+        ("ignored_pred", num(mm, "ignored_predictions")),
+    ]
+}
+
+fn compare(name: &str, ours: &serde_json::Value, want: &[(&str, Option<f64>)]) {
+    for &(key, want) in want {
+        let got = num(ours, key);
+        let agree = match (got, want) {
+            (Some(g), Some(w)) => (g - w).abs() < 1e-6,
+            (g, w) => g.is_none() && w.is_none(),
+        };
         assert!(
-            (got - want).abs() < 1e-6,
-            "{name}: {key} is {got} in vigil, {want} in py-motmetrics\nvigil: {ours}\nmotmetrics: {mm}"
+            agree,
+            "{name}: {key} is {got:?} in vigil, {want:?} in py-motmetrics\nvigil: {ours}"
         );
     }
+}
+
+/// py-motmetrics' combined MOTP weights each sequence's MOTP by its detections, so one
+/// sequence without any (MOTP undefined) makes the combined MOTP NaN too. vigil sums the IoU
+/// and the pairs of all sequences instead; this is that sum, from py-motmetrics' own numbers.
+fn combined_motp(sequences: &serde_json::Value) -> Option<f64> {
+    let (mut iou, mut pairs) = (0.0, 0.0);
+    for s in sequences.as_array().unwrap() {
+        let n = num(s, "num_detections").unwrap();
+        if n > 0.0 {
+            iou += (1.0 - num(s, "motp").unwrap()) * n;
+            pairs += n;
+        }
+    }
+    (pairs > 0.0).then(|| iou / pairs)
 }
 
 fn hand_made() -> Vec<Case> {
@@ -494,37 +516,43 @@ fn hand_made() -> Vec<Case> {
     ]
 }
 
+/// Scores every case, and all of them combined, with both tools.
+fn check(cases: &[Case], iou: f64) {
+    let dir = tempfile::tempdir().unwrap();
+    let pairs: Vec<_> = cases.iter().map(|c| write_case(dir.path(), c)).collect();
+    let mm = motmetrics(&pairs, iou);
+    for (i, case) in cases.iter().enumerate() {
+        let ours = vigil_eval(&pairs[i..=i], iou);
+        compare(&case.name, &ours, &expected(&mm["sequences"][i]));
+    }
+    let mut want = expected(&mm["combined"]);
+    let motp = combined_motp(&mm["sequences"]);
+    if let (Some(theirs), Some(sum)) = (want[1].1, motp) {
+        assert!(
+            (theirs - sum).abs() < 1e-9,
+            "the sum is py-motmetrics' own where defined"
+        );
+    }
+    want[1].1 = motp;
+    compare("combined", &vigil_eval(&pairs, iou), &want);
+}
+
 #[test]
 fn hand_made_cases_agree_with_motmetrics() {
-    let dir = tempfile::tempdir().unwrap();
-    for case in hand_made() {
-        compare(&case.name, &[write_case(dir.path(), &case)], 0.5);
-    }
+    check(&hand_made(), 0.5);
 }
 
 #[test]
 fn random_cases_agree_with_motmetrics() {
-    let dir = tempfile::tempdir().unwrap();
-    for seed in 1..=6 {
-        let case = random(seed);
-        compare(&case.name, &[write_case(dir.path(), &case)], 0.5);
-    }
+    let cases: Vec<Case> = (1..=8).map(random).collect();
+    check(&cases, 0.5);
 }
 
 #[test]
 fn other_thresholds_agree_with_motmetrics() {
-    let dir = tempfile::tempdir().unwrap();
-    for (seed, iou) in [(7, 0.3), (8, 0.7)] {
-        let case = random(seed);
-        compare(&case.name, &[write_case(dir.path(), &case)], iou);
+    for iou in [0.3, 0.7] {
+        let mut cases = hand_made();
+        cases.extend((9..=10).map(random));
+        check(&cases, iou);
     }
-}
-
-#[test]
-fn combined_sequences_agree_with_motmetrics_overall() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut cases = hand_made();
-    cases.push(random(9));
-    let pairs: Vec<_> = cases.iter().map(|c| write_case(dir.path(), c)).collect();
-    compare("combined", &pairs, 0.5);
 }

@@ -1,5 +1,6 @@
 //! `vigil eval`: scores tracker output (MOTChallenge text) against ground truth.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -55,14 +56,24 @@ fn score(gt: &Path, pred: &Path, options: &EvalOptions) -> anyhow::Result<Counts
         .with_context(|| format!("scoring {} against {}", pred.display(), gt.display()))
 }
 
+/// Writes to standard output; a closed pipe (`vigil eval ... | head`) is not an error.
+fn emit(text: &str) -> anyhow::Result<()> {
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(e).context("cannot write to standard output")
+        }
+        _ => Ok(()),
+    }
+}
+
 fn print_one(counts: &Counts, json: bool) -> anyhow::Result<()> {
     let summary = counts.summary();
     if json {
-        println!("{}", serde_json::to_string_pretty(&summary)?);
+        emit(&(serde_json::to_string_pretty(&summary)? + "\n"))
     } else {
-        print!("{summary}");
+        emit(&summary.to_string())
     }
-    Ok(())
 }
 
 fn print_many(
@@ -85,17 +96,16 @@ fn print_many(
             })
             .collect();
         let out = serde_json::json!({ "sequences": list, "combined": combined });
-        println!("{}", serde_json::to_string_pretty(&out)?);
-        return Ok(());
+        return emit(&(serde_json::to_string_pretty(&out)? + "\n"));
     }
-    println!(
-        "{:<40} {:>8} {:>8} {:>6} {:>6} {:>6}",
+    let mut text = format!(
+        "{:<40} {:>8} {:>8} {:>6} {:>6} {:>6}\n",
         "sequence", "MOTA", "IDF1", "IDSW", "FP", "FN"
     );
     for (c, gt) in sequences.iter().zip(gts) {
         let s = c.summary();
-        println!(
-            "{:<40} {:>8.3} {:>8.3} {:>6} {:>6} {:>6}",
+        text += &format!(
+            "{:<40} {:>8.3} {:>8.3} {:>6} {:>6} {:>6}\n",
             gt.display().to_string(),
             s.mota,
             s.idf1,
@@ -104,7 +114,9 @@ fn print_many(
             c.fn_
         );
     }
-    println!("\nCombined ({} sequences, counts summed):", sequences.len());
-    print!("{combined}");
-    Ok(())
+    text += &format!(
+        "\nCombined ({} sequences, counts summed):\n{combined}",
+        sequences.len()
+    );
+    emit(&text)
 }

@@ -32,19 +32,11 @@ impl Overlaps {
 
     /// IDTP is the largest total overlap any one-to-one pairing of trajectories achieves
     /// (the same optimum as minimising IDFP + IDFN); every other box is an IDFN or IDFP.
+    /// Trajectories that never overlap any other cannot add to IDTP, so the matrix holds only
+    /// those that do.
     pub(super) fn finish(self, counts: &mut Counts) {
-        let gt_index: HashMap<u64, usize> = self
-            .gt_frames
-            .keys()
-            .enumerate()
-            .map(|(i, id)| (*id, i))
-            .collect();
-        let pred_index: HashMap<u64, usize> = self
-            .pred_frames
-            .keys()
-            .enumerate()
-            .map(|(i, id)| (*id, i))
-            .collect();
+        let gt_index = index_of(self.both.keys().map(|(oid, _)| *oid));
+        let pred_index = index_of(self.both.keys().map(|(_, hid)| *hid));
         let mut cost = CostMatrix::new(gt_index.len(), pred_index.len(), 0.0);
         for ((oid, hid), n) in &self.both {
             cost.set(gt_index[oid], pred_index[hid], -(*n as f64));
@@ -59,4 +51,14 @@ impl Overlaps {
         counts.idfn = gt - counts.idtp;
         counts.idfp = pred - counts.idtp;
     }
+}
+
+/// Dense indices 0.. for the distinct ids, in id order.
+fn index_of(ids: impl Iterator<Item = u64>) -> HashMap<u64, usize> {
+    let distinct: std::collections::BTreeSet<u64> = ids.collect();
+    distinct
+        .into_iter()
+        .enumerate()
+        .map(|(i, id)| (id, i))
+        .collect()
 }

@@ -3,8 +3,9 @@
 
     motmetrics_eval.py [--iou T] GT.txt PRED.txt [GT2.txt PRED2.txt ...]
 
-With one pair it prints that pair's scores; with several, {"combined": ...}: py-motmetrics'
-OVERALL row, which sums the counts of all sequences before computing ratios.
+Prints {"sequences": [scores of each pair], "combined": scores}; "combined" is py-motmetrics'
+OVERALL row, which sums the counts of all sequences before computing the ratios (with one
+pair it is that pair's scores).
 
 The reference `vigil eval` is checked against (tests/eval_motmetrics.rs). Don't-care ground
 truth (flag 0) is handled as the MOTChallenge devkit handles distractors, with py-motmetrics'
@@ -15,6 +16,7 @@ a don't-care box are dropped, then the don't-care boxes are dropped, then
 """
 
 import json
+import math
 import sys
 
 import numpy as np
@@ -65,21 +67,30 @@ def main():
     if not args or len(args) % 2:
         sys.exit("usage: motmetrics_eval.py [--iou T] GT PRED [GT PRED ...]")
     max_dist = 1.0 - iou
-    accs, ignored = [], 0
+    accs, ignored = [], []
     for gt_path, pred_path in zip(args[0::2], args[1::2]):
         gt = mm.io.loadtxt(gt_path, fmt="mot16")
         dt = mm.io.loadtxt(pred_path, fmt="mot16")
         gt, dt, dropped = drop_dont_care(gt, dt, max_dist)
-        ignored += dropped
+        ignored.append(dropped)
         accs.append(mm.utils.compare_to_groundtruth(gt, dt, "iou", distth=max_dist))
     names = [str(i) for i in range(len(accs))]
     summary = mm.metrics.create().compute_many(
         accs, metrics=NAMES, names=names, generate_overall=len(accs) > 1
     )
-    row = summary.loc["OVERALL" if len(accs) > 1 else "0"]
-    out = {name: float(row[name]) for name in NAMES}
-    out["ignored_predictions"] = ignored
-    print(json.dumps(out if len(accs) == 1 else {"combined": out}))
+
+    def scores(row, ignored_predictions):
+        # Undefined ratios (0 / 0) are NaN in py-motmetrics; JSON has null for them.
+        out = {name: float(row[name]) for name in NAMES}
+        out = {k: (None if math.isnan(v) else v) for k, v in out.items()}
+        out["ignored_predictions"] = ignored_predictions
+        return out
+
+    combined = summary.loc["OVERALL" if len(accs) > 1 else "0"]
+    print(json.dumps({
+        "sequences": [scores(summary.loc[n], ignored[i]) for i, n in enumerate(names)],
+        "combined": scores(combined, sum(ignored)),
+    }))
 
 
 if __name__ == "__main__":

@@ -326,3 +326,55 @@ fn refuses_ffmpeg_high_bit_depth_clips() {
         "{e}"
     );
 }
+
+const STDIN_CHILD: &str = "VIGIL_TEST_Y4M_STDIN_CHILD";
+
+/// Run by [`reads_standard_input_from_an_ffmpeg_pipe`] in a child process whose standard
+/// input is ffmpeg's output: reads `-` and writes the luma to the file named by the variable.
+/// Run normally (without the variable) it has nothing to do.
+#[test]
+fn stdin_child() {
+    let Ok(out) = std::env::var(STDIN_CHILD) else {
+        return;
+    };
+    let mut src = Y4mSource::open(Path::new("-"), Y4mOptions::default()).unwrap();
+    assert_eq!(src.info().name, "-");
+    let mut luma = Vec::new();
+    while let Some(f) = src.next_frame().unwrap() {
+        luma.extend(f.to_packed());
+    }
+    std::fs::write(out, luma).unwrap();
+}
+
+/// `ffmpeg ... -f yuv4mpegpipe - | vigil ...`: a real pipe into standard input.
+#[test]
+fn reads_standard_input_from_an_ffmpeg_pipe() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("luma.raw");
+    #[rustfmt::skip]
+    let mut producer = Command::new("ffmpeg")
+        .args([
+            "-v", "error", "-nostdin", "-f", "lavfi", "-i", TESTSRC, "-frames:v", "10",
+            "-pix_fmt", "gray", "-f", "yuv4mpegpipe", "-",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let child = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "stdin_child", "--nocapture", "--test-threads=1"])
+        .env(STDIN_CHILD, &out)
+        .stdin(producer.stdout.take().unwrap())
+        .output()
+        .unwrap();
+    assert!(producer.wait().unwrap().success());
+    assert!(
+        child.status.success(),
+        "{}",
+        String::from_utf8_lossy(&child.stdout)
+    );
+    #[rustfmt::skip]
+    let want = ffmpeg(&[
+        "-f", "lavfi", "-i", TESTSRC, "-frames:v", "10", "-pix_fmt", "gray", "-f", "rawvideo", "-",
+    ]);
+    assert_eq!(std::fs::read(&out).unwrap(), want);
+}

@@ -23,6 +23,19 @@
 //!
 //! Counts add over sequences ([`Counts::merge`]); ratios are computed from the summed counts
 //! ([`Counts::summary`]), as MOTChallenge computes its combined scores.
+//!
+//! ```
+//! use vigil::eval::{EvalOptions, aggregate, evaluate};
+//! use vigil::mot::{parse_gt, parse_pred};
+//!
+//! let gt = parse_gt("1,1,10,10,20,40,1,1,1\n2,1,12,10,20,40,1,1,1\n", "gt.txt").unwrap();
+//! let pred = parse_pred("1,7,10,10,20,40,1,1,-1,-1\n", "pred.txt").unwrap();
+//! let scene = evaluate(&gt, &pred, &EvalOptions::default()).unwrap();
+//! assert_eq!((scene.tp, scene.fn_), (1, 1));
+//! let all = aggregate([&scene, &scene]).summary();
+//! assert_eq!(all.mota, 0.5);
+//! println!("{all}"); // the table `vigil eval` prints
+//! ```
 
 mod classes;
 mod clear;

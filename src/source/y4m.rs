@@ -9,7 +9,8 @@
 //!
 //! The luma plane is taken as stored, without range conversion: ffmpeg's own
 //! `-pix_fmt gray` conversion of a limited-range (`yuv420p`) clip stretches 16-235 to 0-255,
-//! vigil does not (the V4L2 path takes the Y of YUYV the same way).
+//! vigil does not: the vision core sees the values the encoder stored, and differencing does
+//! not need them stretched.
 //!
 //! Every error names the stream, the frame (1-based, counted from the start of the file) and
 //! the byte offset where the broken element starts: the stream header (0), the offending

@@ -146,20 +146,25 @@ fn reads_ffmpeg_colour_clips() {
     let dir = tempfile::tempdir().unwrap();
     // testsrc2 rounds its size to even; scaling makes the odd sizes (chroma rounds up).
     // `-strict -1` lets ffmpeg write C444alpha, which it calls unofficial.
-    for (pix_fmt, (w, h), tag) in [
-        ("yuv420p", (64, 48), "C420jpeg"),
-        ("yuv420p", (63, 47), "C420jpeg"),
-        ("yuv422p", (63, 47), "C422"),
-        ("yuv444p", (64, 48), "C444"),
-        ("yuva444p", (64, 48), "C444alpha"),
+    // ffmpeg names 4:2:0 by its chroma siting: C420jpeg (centre), C420mpeg2 (left),
+    // C420paldv (top left).
+    for (pix_fmt, (w, h), siting, tag) in [
+        ("yuv420p", (64, 48), "center", "C420jpeg"),
+        ("yuv420p", (63, 47), "center", "C420jpeg"),
+        ("yuv420p", (64, 48), "left", "C420mpeg2"),
+        ("yuv420p", (63, 47), "topleft", "C420paldv"),
+        ("yuv422p", (63, 47), "center", "C422"),
+        ("yuv444p", (64, 48), "center", "C444"),
+        ("yuva444p", (64, 48), "center", "C444alpha"),
     ] {
-        let clip = dir.path().join(format!("{pix_fmt}_{w}x{h}.y4m"));
+        let clip = dir.path().join(format!("{pix_fmt}_{siting}_{w}x{h}.y4m"));
         let clip_s = clip.to_str().unwrap();
         let scale = format!("scale={w}:{h}");
         #[rustfmt::skip]
         ffmpeg(&[
             "-f", "lavfi", "-i", TESTSRC, "-frames:v", "10", "-vf", &scale,
-            "-pix_fmt", pix_fmt, "-strict", "-1", "-f", "yuv4mpegpipe", clip_s,
+            "-pix_fmt", pix_fmt, "-chroma_sample_location", siting, "-strict", "-1",
+            "-f", "yuv4mpegpipe", clip_s,
         ]);
         let text = std::fs::read(&clip).unwrap();
         let first_line = String::from_utf8_lossy(text.split(|b| *b == b'\n').next().unwrap());

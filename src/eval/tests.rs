@@ -203,3 +203,122 @@ fn empty_input_gives_undefined_ratios() {
     let json = serde_json::to_value(&s).unwrap();
     assert!(json["mota"].is_null());
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+    use std::collections::HashMap;
+
+    /// Boxes on a coarse grid so that pairs overlap often, at every IoU.
+    fn rows() -> impl Strategy<Value = (Vec<GtRow>, Vec<PredRow>)> {
+        let gt_row =
+            (1u64..7, 1u64..5, 0u32..6, 0u32..3, 0u32..4).prop_map(|(f, id, x, y, flag)| GtRow {
+                flag: u32::from(flag != 0),
+                ..gt(f, id, b(f64::from(x) * 4.0, f64::from(y) * 4.0, 8.0, 8.0))
+            });
+        let pred_row = (1u64..7, 1u64..5, 0u32..12, 0u32..6).prop_map(|(f, id, x, y)| {
+            pred(f, id, b(f64::from(x) * 2.0, f64::from(y) * 2.0, 8.0, 8.0))
+        });
+        (
+            prop::collection::vec(gt_row, 0..20),
+            prop::collection::vec(pred_row, 0..20),
+        )
+            .prop_map(|(mut g, mut p)| {
+                g.sort_by_key(|r| (r.frame, r.id));
+                g.dedup_by_key(|r| (r.frame, r.id));
+                p.sort_by_key(|r| (r.frame, r.id));
+                p.dedup_by_key(|r| (r.frame, r.id));
+                (g, p)
+            })
+    }
+
+    /// The naive reference for IDTP: every one-to-one pairing of trajectories, tried.
+    fn brute_force_idtp(overlap: &HashMap<(u64, u64), u64>, gts: &[u64], preds: &[u64]) -> u64 {
+        fn go(
+            i: usize,
+            gts: &[u64],
+            preds: &[u64],
+            used: &mut Vec<bool>,
+            o: &HashMap<(u64, u64), u64>,
+        ) -> u64 {
+            if i == gts.len() {
+                return 0;
+            }
+            let mut best = go(i + 1, gts, preds, used, o);
+            for j in 0..preds.len() {
+                if !used[j] {
+                    used[j] = true;
+                    let here = o.get(&(gts[i], preds[j])).copied().unwrap_or(0);
+                    best = best.max(here + go(i + 1, gts, preds, used, o));
+                    used[j] = false;
+                }
+            }
+            best
+        }
+        go(0, gts, preds, &mut vec![false; preds.len()], overlap)
+    }
+
+    proptest! {
+        #[test]
+        fn counts_are_consistent((g, p) in rows(), iou in prop::sample::select(vec![0.3, 0.5, 0.7])) {
+            let c = evaluate(&g, &p, &EvalOptions { iou }).unwrap();
+            let care = g.iter().filter(|r| r.flag != 0).count() as u64;
+            prop_assert_eq!(c.gt, care);
+            prop_assert_eq!(c.tp + c.fn_, c.gt);
+            prop_assert_eq!(c.tp + c.fp, c.pred);
+            prop_assert_eq!(c.pred + c.ignored_pred, p.len() as u64);
+            prop_assert_eq!(c.mostly_tracked + c.partially_tracked + c.mostly_lost, c.gt_tracks);
+            prop_assert!(c.idsw <= c.tp);
+            prop_assert_eq!(c.idtp + c.idfn, c.gt);
+            prop_assert_eq!(c.idtp + c.idfp, c.pred);
+            prop_assert!(c.iou_sum >= c.tp as f64 * iou - 1e-9 && c.iou_sum <= c.tp as f64 + 1e-9);
+            let tracks: u64 = c.confusion.table().counts.iter().flatten().sum();
+            prop_assert_eq!(tracks, c.gt_tracks);
+        }
+
+        #[test]
+        fn idtp_is_the_best_pairing((g, p) in rows()) {
+            let opts = EvalOptions::default();
+            let c = evaluate(&g, &p, &opts).unwrap();
+            // Recompute the scored rows and the overlaps naively, from the definitions.
+            let mut overlap = HashMap::new();
+            let (mut gts, mut preds) = (Vec::new(), Vec::new());
+            for f in 1..7 {
+                let fg: Vec<&GtRow> = g.iter().filter(|r| r.frame == f).collect();
+                let fp: Vec<&PredRow> = p.iter().filter(|r| r.frame == f).collect();
+                let kept = drop_dont_care(&fg, &fp, opts.iou);
+                for r in fg.iter().filter(|r| r.flag != 0) {
+                    gts.push(r.id);
+                    for q in &kept {
+                        if 1.0 - r.bbox.iou(&q.bbox) <= 1.0 - opts.iou {
+                            *overlap.entry((r.id, q.id)).or_insert(0u64) += 1;
+                        }
+                    }
+                }
+                preds.extend(kept.iter().map(|q| q.id));
+            }
+            gts.sort_unstable();
+            gts.dedup();
+            preds.sort_unstable();
+            preds.dedup();
+            prop_assert_eq!(c.idtp, brute_force_idtp(&overlap, &gts, &preds));
+        }
+
+        #[test]
+        fn tracking_the_ground_truth_itself_is_perfect((g, _) in rows()) {
+            let care: Vec<GtRow> = g.iter().copied().filter(|r| r.flag != 0).collect();
+            let p: Vec<PredRow> = care
+                .iter()
+                .map(|r| PredRow { class: r.class, ..pred(r.frame, r.id + 100, r.bbox) })
+                .collect();
+            let c = evaluate(&care, &p, &EvalOptions::default()).unwrap();
+            prop_assert_eq!((c.fp, c.fn_, c.idsw, c.frag), (0, 0, 0, 0));
+            prop_assert_eq!(c.idtp, c.gt);
+            if c.gt > 0 {
+                let s = c.summary();
+                prop_assert_eq!((s.mota, s.idf1), (1.0, 1.0));
+                prop_assert!((s.motp - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+}

@@ -14,12 +14,23 @@
 //! - **Classification**: each ground-truth track takes the majority class of the predictions
 //!   CLEAR MOT paired with it (ties go to the lower class number), or "unmatched" when none was.
 //!
-//! **Don't-care ground truth** (flag 0) follows the MOTChallenge devkit (and py-motmetrics'
-//! `preprocessResult`): in each frame, all ground-truth boxes, don't-care ones included, are
-//! assigned to the predictions by the Hungarian algorithm at the IoU threshold; predictions
-//! assigned to a don't-care box are removed (neither TP nor FP, and not part of any predicted
-//! trajectory for IDF1); then the don't-care boxes are removed and scoring proceeds as above.
-//! The devkit marks distractor *classes* this way; vigil marks boxes by their flag.
+//! **Don't-care ground truth** (flag 0) is handled the way the MOTChallenge kit (TrackEval,
+//! and py-motmetrics' `preprocessResult`) handles *distractor classes*: in each frame, all
+//! ground-truth boxes, don't-care ones included, are assigned to the predictions by the
+//! Hungarian algorithm at the IoU threshold; predictions assigned to a don't-care box are
+//! removed (neither TP nor FP, and part of no predicted trajectory for IDF1); then the
+//! don't-care boxes are removed and scoring proceeds as above. Differences, on purpose:
+//! - the kit marks distractors by class (2, 7, 8, 12) and drops flag-0 boxes of other classes
+//!   *without* removing the predictions on them (those count as FP); vigil marks by flag
+//!   alone, so a prediction on any flag-0 box is ignored, whatever its class;
+//! - the kit scores pedestrians only; vigil scores every flag-1 box, whatever its class
+//!   (classification is reported separately);
+//! - py-motmetrics' combined MOTP is NaN as soon as one sequence has no pairs; vigil's is the
+//!   IoU sum over all pairs of all sequences.
+//!
+//! Where the Hungarian algorithm has several optimal assignments with exactly equal cost, vigil
+//! and py-motmetrics may pick different ones (and so count a switch differently); real boxes
+//! almost never tie exactly.
 //!
 //! Counts add over sequences ([`Counts::merge`]); ratios are computed from the summed counts
 //! ([`Counts::summary`]), as MOTChallenge computes its combined scores.

@@ -88,15 +88,17 @@ fn fields<'a>(
     lineno: usize,
     min: usize,
 ) -> Result<Vec<&'a str>, MotError> {
-    let f: Vec<&str> = text.split(',').map(str::trim).collect();
+    // Commas, as MOTChallenge writes; some tools separate by spaces or tabs instead.
+    let f: Vec<&str> = if text.contains(',') {
+        text.split(',').map(str::trim).collect()
+    } else {
+        text.split_whitespace().collect()
+    };
     if f.len() < min {
         return Err(MotError {
             file: file.to_string(),
             line: lineno,
-            message: format!(
-                "expected at least {min} comma-separated fields, found {}",
-                f.len()
-            ),
+            message: format!("expected at least {min} fields, found {}", f.len()),
         });
     }
     Ok(f)
@@ -343,6 +345,20 @@ mod tests {
         );
         let e = parse_gt("1,1,0,0,4,4,99999999999\n", "gt.txt").unwrap_err();
         assert!(e.message.contains("field 7 (flag) is out of range"), "{e}");
+    }
+
+    #[test]
+    fn whitespace_separated_lines() {
+        let p = parse_pred(
+            "1 7 10 20 5 12 0.5 3 -1 -1\r\n2\t7\t11\t20\t5\t12\n",
+            "p.txt",
+        )
+        .unwrap();
+        assert_eq!(
+            (p[0].id, p[0].bbox.top, p[0].class),
+            (7, 20.0, CLASS_VEHICLE)
+        );
+        assert_eq!((p[1].frame, p[1].bbox.left), (2, 11.0));
     }
 
     #[test]

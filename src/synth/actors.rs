@@ -101,7 +101,7 @@ impl Walker {
         let h = self.height;
         let b = self.build;
         let leg = |ph: f32| -> (Pt2, Pt2, Pt2) {
-            let th = 0.42 * ph.sin();
+            let th = 0.36 * ph.sin();
             let flex = 0.08 + 0.75 * (ph + 0.6).cos().max(0.0).powi(2);
             let knee = Pt2(0.245 * h * th.sin(), -0.245 * h * th.cos());
             let sh = th - flex;

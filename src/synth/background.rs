@@ -65,7 +65,9 @@ pub struct Layout {
     seed: u64,
     facades: Vec<Facade>,
     /// Zebra crossing column range, if any.
-    crossing: Option<(f32, f32)>,
+    pub crossing: Option<(f32, f32)>,
+    /// Centre of the manhole cover in the road.
+    manhole: (f32, f32),
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -126,6 +128,10 @@ impl Layout {
             seed: rng.next_u64(),
             facades,
             crossing,
+            manhole: (
+                rng.range(0.1, 0.9) * w,
+                bands[1] + rng.range(0.2, 0.8) * road,
+            ),
         }
     }
 
@@ -152,7 +158,18 @@ impl Layout {
             seed: rng.next_u64(),
             facades: Vec::new(),
             crossing: None,
+            manhole: (-100.0, -100.0),
         }
+    }
+
+    /// The row of the near kerb (street) or the road's near edge (distant).
+    pub fn near_kerb(&self) -> f32 {
+        self.bands[2]
+    }
+
+    /// Texture scale: patterns are sized for 240 rows and grow with the frame.
+    fn unit(&self) -> f32 {
+        self.height as f32 / 240.0
     }
 
     /// The ground grey at row `y` before texture (for low-contrast clothing).
@@ -205,11 +222,18 @@ impl Layout {
         let base = self.bands[0];
         let ppm = self.camera.ppm(base);
         let s = self.seed ^ (f.x0.to_bits() as u64);
+        let u = self.unit();
         let mut g = f.grey
-            + 9.0 * rng::fbm(s, x, y, 14.0, 3)
+            + 9.0 * rng::fbm(s, x, y, 14.0 * u, 3)
+            + 7.0 * rng::fbm(s ^ 4, x * 4.0, y * 0.25, 14.0 * u, 2)
             + 4.0 * (rng::white(s, x as i32, y as i32) - 0.5);
         if x - f.x0 < 1.0 || f.x1 - x < 1.0 {
             return g * 0.55;
+        }
+        // A drainpipe down one side of the building.
+        let pipe = f.x1 - 0.4 * ppm;
+        if (x - pipe).abs() < (0.07 * ppm).max(0.5) {
+            return 0.6 * f.grey + 8.0 * ((x - pipe) / (0.07 * ppm).max(0.5));
         }
         if y - f.roof < (0.3 * ppm).max(1.0) {
             return g + 25.0; // roof edge, lit from above
@@ -242,7 +266,12 @@ impl Layout {
                 };
             }
             if (0.78..0.9).contains(&in_floor) {
-                return 60.0 + (h % 5) as f32 * 25.0; // shop sign
+                // The shop sign, with lettering.
+                let sign = 60.0 + (h % 5) as f32 * 25.0;
+                let letter = (0.8..0.88).contains(&in_floor)
+                    && rng::hash2(s ^ 17, (x / (0.25 * ppm).max(1.0)) as u64) % 3 != 0
+                    && (0.2..0.8).contains(&in_col);
+                return if letter { 255.0 - sign } else { sign };
             }
             return g;
         }
@@ -253,7 +282,15 @@ impl Layout {
                 return g + 22.0; // window frame and sill
             }
             let dark = 30.0 + (h % 40) as f32;
-            return dark + 40.0 * (in_floor - 0.34) * if h & 64 == 0 { 1.0 } else { 0.2 };
+            let glass = dark + 40.0 * (in_floor - 0.34) * if h & 64 == 0 { 1.0 } else { 0.2 };
+            return match (h >> 8) % 4 {
+                // Venetian blinds.
+                1 if (y / (0.12 * ppm).max(1.5)).floor() as i64 % 2 == 0 => glass + 45.0,
+                1 => glass + 25.0,
+                // Curtains drawn to the sides.
+                2 if !(c0 + 0.3 * win_w..c1 - 0.3 * win_w).contains(&in_col) => glass + 55.0,
+                _ => glass,
+            };
         }
         g
     }
@@ -262,8 +299,10 @@ impl Layout {
     fn paving(&self, x: f32, y: f32, grey: f32, slab: f32) -> f32 {
         let cam = &self.camera;
         let s = self.seed ^ 11;
+        let u = self.unit();
         let mut g = grey
-            + 8.0 * rng::fbm(s, x, y, 18.0, 3)
+            + 8.0 * rng::fbm(s, x, y, 18.0 * u, 3)
+            + 10.0 * (rng::fbm(s ^ 3, x, y, 9.0 * u, 2) - 0.55).max(0.0) * -3.0
             + 5.0 * (rng::white(s, x as i32, y as i32) - 0.5);
         let cx = self.width as f32 / 2.0;
         let depth = |y: f32| cam.ground_depth(y) / slab;
@@ -284,6 +323,39 @@ impl Layout {
         let mut g = self.road_grey
             + 9.0 * rng::fbm(s, x, y, 30.0, 3)
             + 7.0 * (rng::white(s, x as i32, y as i32) - 0.5);
+        let u = self.unit();
+        g += 5.0 * rng::fbm(s ^ 5, x * 0.2, y * 2.0, 6.0 * u, 2);
+        // Tyres polish two darker tracks per lane.
+        for lane in self.lanes {
+            for track in [lane - 0.1 * ppm, lane - 0.55 * ppm] {
+                let d = (y - track) / (0.12 * ppm).max(0.7);
+                g -= 7.0 * (-d * d).exp();
+            }
+        }
+        // Patched asphalt in some cells of a 4 m x 1.5 m grid.
+        let (cx, cz) = (
+            ((x - self.width as f32 / 2.0) / ppm / 4.0).floor(),
+            (cam.ground_depth(y) / 1.5).floor(),
+        );
+        let cell = rng::hash2(s ^ 21, ((cx as i64 as u64) << 24) ^ cz as i64 as u64);
+        if cell % 7 == 0 {
+            g += if cell & 256 == 0 { 9.0 } else { -8.0 };
+        }
+        // A manhole cover.
+        let (mx, my) = self.manhole;
+        let mp = cam.ppm(my);
+        let (dx, dy) = (
+            (x - mx) / (0.35 * mp),
+            (y - my) / (0.35 * mp / 2.5).max(0.8),
+        );
+        let d = dx * dx + dy * dy;
+        if d < 1.0 {
+            g = if d > 0.6 {
+                45.0
+            } else {
+                95.0 + 12.0 * ((x / 2.0).floor() % 2.0)
+            };
+        }
         let road = near_kerb - far_kerb;
         let centre = far_kerb + 0.52 * road;
         let half_line = (0.06 * ppm).max(0.5);
@@ -362,6 +434,13 @@ pub enum Prop {
         foot_y: f32,
         height: f32,
     },
+    /// A litter bin or a bollard on the pavement.
+    Bin {
+        foot_x: f32,
+        foot_y: f32,
+        tone: f32,
+        bollard: bool,
+    },
 }
 
 /// The painted background and the depth of the static props in it.
@@ -420,6 +499,7 @@ impl Background {
                     look.prims(&at, 0.0, &mut prims)
                 }
                 Prop::Trunk { height, .. } => trunk_prims(&at, *height, &mut prims),
+                Prop::Bin { tone, bollard, .. } => bin_prims(&at, *tone, *bollard, &mut prims),
             }
             sprite.paint(&prims, at.foot, at.ppm);
             let code = depth_code(fy);
@@ -457,7 +537,8 @@ fn prop_foot(p: &Prop) -> (f32, f32) {
     match *p {
         Prop::Pole { foot_x, foot_y, .. }
         | Prop::ParkedCar { foot_x, foot_y, .. }
-        | Prop::Trunk { foot_x, foot_y, .. } => (foot_x, foot_y),
+        | Prop::Trunk { foot_x, foot_y, .. }
+        | Prop::Bin { foot_x, foot_y, .. } => (foot_x, foot_y),
     }
 }
 
@@ -475,6 +556,29 @@ fn trunk_prims(at: &Placement, height: f32, out: &mut Vec<Prim>) {
             at.at(-0.1, height),
         ]),
         tone: bark,
+    });
+}
+
+fn bin_prims(at: &Placement, tone: f32, bollard: bool, out: &mut Vec<Prim>) {
+    use super::raster::{Shape, Tone};
+    let (half, height) = if bollard { (0.08, 0.9) } else { (0.3, 1.0) };
+    let body = Tone::flat(tone).with_grad(-20.0 / (height * at.ppm).max(1.0), at.foot.y);
+    out.push(Prim {
+        shape: Shape::poly(&[
+            at.at(-half, 0.0),
+            at.at(half, 0.0),
+            at.at(half * 1.05, height),
+            at.at(-half * 1.05, height),
+        ]),
+        tone: body,
+    });
+    out.push(Prim {
+        shape: Shape::Ellipse {
+            c: at.at(0.0, height),
+            rx: (half * 1.1 * at.ppm).max(0.5),
+            ry: (0.08 * at.ppm).max(0.5),
+        },
+        tone: Tone::flat(tone + 35.0),
     });
 }
 

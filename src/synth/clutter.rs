@@ -28,19 +28,23 @@ pub struct Crown {
 impl Crown {
     /// A crown centred on (`cx`, `cy`) with radius `r` pixels.
     pub fn new(rng: &mut Rng, cx: f32, cy: f32, r: f32) -> Self {
-        let n = 90;
+        let n = 240;
         let clumps = (0..n)
             .map(|_| {
                 let a = rng.range(0.0, std::f32::consts::TAU);
                 let d = r * rng.unit().sqrt();
                 let (x, y) = (cx + d * a.cos() * 1.1, cy + d * a.sin() * 0.85);
-                let size = r * rng.range(0.12, 0.26);
+                let size = r * rng.range(0.07, 0.16);
                 Clump {
                     x,
                     y,
                     rx: size,
                     ry: size * rng.range(0.6, 0.9),
-                    grey: rng.range(30.0, 95.0) + 25.0 * ((cy - y) / r).max(0.0),
+                    // Lit from above and one side; the inside of the crown is in shade.
+                    grey: rng.range(40.0, 90.0)
+                        + 30.0 * ((cy - y) / r).max(0.0)
+                        + 15.0 * ((cx - x) / r).max(0.0)
+                        - 15.0 * (1.0 - d / r),
                     phase: rng.range(0.0, std::f32::consts::TAU),
                     amp: (r * 0.04).max(0.6) * (1.3 - (y - cy) / r).clamp(0.3, 2.0),
                 }
@@ -71,10 +75,15 @@ impl Crown {
                     let ex = (x as f32 + 0.5 - cx) / c.rx;
                     let ey = (y as f32 + 0.5 - cy) / c.ry;
                     if ex * ex + ey * ey <= 1.0 {
-                        // Leaves in the clump's own frame, so they move with it.
+                        // Leaves in the clump's own frame, so they move with it; a few
+                        // gaps let the background through near the clump's rim.
                         let lx = (x as f32 - dx).round() as i32;
                         let ly = (y as f32 - dy).round() as i32;
-                        let leaf = rng::white(leaf_seed, lx, ly) * 40.0 - 20.0;
+                        let n = rng::white(leaf_seed, lx, ly);
+                        if n < 0.25 * (ex * ex + ey * ey) {
+                            continue;
+                        }
+                        let leaf = n * 44.0 - 22.0;
                         let lit = -10.0 * ey;
                         buf[y * w + x] = (c.grey + leaf + lit).clamp(0.0, 255.0) as u8;
                     }

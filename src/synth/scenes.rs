@@ -197,6 +197,9 @@ pub fn build(name: &str, seed: u64, width: usize, height: usize) -> Option<Scene
         },
         rng,
     };
+    if !distant {
+        b.street_furniture();
+    }
     match name {
         "pedestrian-crossing" => b.pedestrian_crossing(),
         "car-crossing" => b.car_crossing(),
@@ -335,6 +338,25 @@ impl Builder {
         });
     }
 
+    /// Bins and bollards along the near kerb: static, so background, but in front of
+    /// the near lane's wheels.
+    fn street_furniture(&mut self) {
+        let l = &self.def.layout;
+        let y = l.near_kerb() + 0.4 * (l.near_walk.0 - l.near_kerb());
+        let n = self.rng.int(0, 3);
+        for _ in 0..n {
+            let foot_x = self.width() * self.rng.range(0.05, 0.95);
+            let tone = self.rng.range(35.0, 120.0);
+            let bollard = self.rng.chance(0.5);
+            self.def.props.push(Prop::Bin {
+                foot_x,
+                foot_y: y,
+                tone,
+                bollard,
+            });
+        }
+    }
+
     fn pedestrian_crossing(&mut self) {
         let dir = self.rng.sign();
         let speed = self.rng.range(1.1, 1.6);
@@ -426,20 +448,38 @@ impl Builder {
         let look = CarLook::random(&mut self.rng);
         let l = &self.def.layout;
         let y = l.lanes[lane];
+        let (yf, yn) = (l.far_walk.1, l.near_walk.0);
+        let zebra = l
+            .crossing
+            .unwrap_or((0.45 * self.width(), 0.55 * self.width()));
         let dir = if lane == 0 { -1.0 } else { 1.0 };
         let ppm = self.ppm(y);
         let speed = self.rng.range(6.0, 10.0) * ppm;
         let half = look.length * 0.55;
         let x0 = self.off_screen(y, half, dir, true);
         let x1 = self.off_screen(y, half, dir, false);
-        let stop = self.width() * self.rng.range(0.4, 0.6);
+        // The car stops with its front a metre short of the zebra crossing.
+        let stop = if dir > 0.0 {
+            zebra.0 - (half + 1.0) * ppm
+        } else {
+            zebra.1 + (half + 1.0) * ppm
+        };
         // Braking over `brake` px from cruising speed takes 2 * brake / speed seconds.
         let brake = 5.0 * ppm;
         let t0 = self.rng.range(0.5, 2.5);
         let t1 = t0 + ((stop - dir * brake) - x0).abs() / speed;
         let t2 = t1 + 2.0 * brake / speed;
-        let wait = self.rng.range(3.0, 6.0);
-        let t3 = t2 + wait;
+        // A pedestrian crosses on the zebra while the car waits; the car drives on a
+        // little after the pedestrian has passed its lane.
+        let walker = self.walker();
+        let wdir = self.rng.sign();
+        let wspeed = self.rng.range(1.2, 1.6);
+        let xc = 0.5 * (zebra.0 + zebra.1);
+        let (xa, xb) = (xc - wdir * 0.4 * ppm, xc + wdir * 0.4 * ppm);
+        let ta = t2 + self.rng.range(0.2, 1.0);
+        let tb = ta + 9.0 / wspeed;
+        let passed = ta + (tb - ta) * ((y + 0.3 * ppm - yf) / (yn - yf)).clamp(0.0, 1.0);
+        let t3 = (t2 + self.rng.range(3.0, 5.0)).max(passed + 0.8);
         let t4 = t3 + 2.0 * brake / speed;
         let t5 = t4 + (x1 - (stop + dir * brake)).abs() / speed;
         let path = Path::start(t0, pt(x0, y))
@@ -455,27 +495,14 @@ impl Builder {
             dir,
             path,
         });
-        // A pedestrian crosses in front of the stopped car, near the car's front.
-        let w = self.walker();
-        let l = &self.def.layout;
-        let (yf, yn) = (l.far_walk.1, l.near_walk.0);
-        let xc = stop + dir * (half + 1.5) * ppm;
-        let wdir = self.rng.sign();
-        let speed = self.rng.range(1.2, 1.6);
-        let (xa, xb) = (xc - wdir * 1.5 * ppm, xc + wdir * 1.5 * ppm);
-        let ta = t2 + 0.3;
-        let tb = ta + 9.0 / speed;
+        let away = xb + wdir * 3.0 * wspeed * self.ppm(yn);
         let path = Path::start(ta, pt(xa, yf))
             .to(tb, pt(xb, yn), Ease::Linear)
-            .to(
-                tb + 3.0,
-                pt(xb + wdir * 3.0 * speed * self.ppm(yn), yn),
-                Ease::Linear,
-            );
+            .to(tb + 3.0, pt(away, yn), Ease::Linear);
         let id = self.next_id();
         self.push(ActorDef {
             id,
-            body: Body::Walker(w),
+            body: Body::Walker(walker),
             dir: wdir,
             path,
         });

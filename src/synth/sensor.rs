@@ -51,6 +51,10 @@ pub struct Sensor {
     pub block_step: Option<f32>,
 }
 
+/// Output grey of scene black and of scene white at gain 1.
+const BLACK: f32 = 12.0;
+const WHITE: f32 = 240.0;
+
 /// Gaussian samples (times 64) indexed by 10 random bits.
 const TABLE_BITS: u32 = 10;
 
@@ -90,7 +94,8 @@ impl SensorState {
         stride: usize,
     ) {
         for v in 0..256 {
-            let level = (v as f32 * gain).min(255.0);
+            // CCTV cameras lift the black level and keep highlights short of full scale.
+            let level = (BLACK + v as f32 * gain * (WHITE - BLACK) / 255.0).min(255.0);
             self.level_q8[v] = (level * 256.0) as i32;
             let sigma = sensor.noise * (1.5 + 0.03 * level).sqrt();
             self.sigma_q2[v] = (sigma * 4.0) as i32;
@@ -222,8 +227,9 @@ mod tests {
         let n = out.len() as f64;
         let mean = out.iter().map(|&v| v as f64).sum::<f64>() / n;
         let var = out.iter().map(|&v| (v as f64 - mean).powi(2)).sum::<f64>() / n;
-        let want = (1.5 + 3.0f64).sqrt();
-        assert!((mean - 100.0).abs() < 0.2, "{mean}");
+        let level = (BLACK + 100.0 * (WHITE - BLACK) / 255.0) as f64;
+        let want = (1.5 + 0.03 * level).sqrt();
+        assert!((mean - level).abs() < 0.2, "{mean} vs {level}");
         assert!((var.sqrt() - want).abs() < 0.3, "{} vs {want}", var.sqrt());
     }
 
@@ -246,12 +252,25 @@ mod tests {
     }
 
     #[test]
-    fn blocks_keep_their_mean() {
+    fn blocks_keep_their_mean_and_quantise_detail() {
         let mut img: Vec<u8> = (0..16 * 8).map(|i| (i * 7 % 200) as u8).collect();
-        let before: u32 = img[..8].iter().map(|&v| v as u32).sum();
+        let block_mean = |img: &[u8], bx: usize| {
+            (0..8)
+                .flat_map(|y| img[y * 16 + bx..y * 16 + bx + 8].to_vec())
+                .map(|v| v as f32)
+                .sum::<f32>()
+                / 64.0
+        };
+        let before = [block_mean(&img, 0), block_mean(&img, 8)];
         blockify(&mut img, 16, 8, 16, 8.0);
-        let mean_before = before as f32 / 8.0;
-        assert!(img.iter().all(|&v| v < 255));
-        let _ = mean_before;
+        for (k, bx) in [0, 8].into_iter().enumerate() {
+            assert!((block_mean(&img, bx) - before[k]).abs() <= 2.0);
+            let mut levels: Vec<u8> = (0..8)
+                .flat_map(|y| img[y * 16 + bx..y * 16 + bx + 8].to_vec())
+                .collect();
+            levels.sort_unstable();
+            levels.dedup();
+            assert!(levels.len() <= 200 / 8 + 2, "{} levels", levels.len());
+        }
     }
 }

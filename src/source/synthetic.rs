@@ -218,6 +218,40 @@ mod tests {
     }
 
     #[test]
+    fn realtime_paces_to_the_frame_rate_and_stamps_the_clock() {
+        let mut s = spec("clutter");
+        s.fps = Rational::new(200, 1);
+        s.realtime = true;
+        let mut src = SyntheticSource::new(&s).unwrap();
+        let start = std::time::Instant::now();
+        let mut last = Duration::ZERO;
+        for _ in 0..10 {
+            let f = src.next_frame().unwrap().unwrap();
+            assert!(f.timestamp().mono > last, "monotonic clock stamps");
+            last = f.timestamp().mono;
+        }
+        // Frame 0 is due at once, frame 9 nine periods (45 ms) later.
+        assert!(
+            start.elapsed() >= Duration::from_millis(44),
+            "{:?}",
+            start.elapsed()
+        );
+    }
+
+    #[test]
+    fn ground_truth_follows_each_frame() {
+        let mut src = SyntheticSource::new(&spec("car-crossing")).unwrap();
+        let mut seen = 0;
+        while let Some(f) = src.next_frame().unwrap() {
+            for row in src.ground_truth() {
+                assert_eq!(row.frame, f.seq() + 1);
+                seen += 1;
+            }
+        }
+        assert!(seen > 5, "{seen} rows");
+    }
+
+    #[test]
     fn unknown_scene_names_the_known_ones() {
         let err = SyntheticSource::new(&spec("nope"))
             .err()

@@ -163,7 +163,7 @@ impl Tone {
                 if a & 1 == 0 { amp } else { -amp }
             }
             Pattern::Mottled { seed, scale, amp } => {
-                amp * (rng::value_noise(seed, lx / scale, ly / scale) * 2.0 - 1.0)
+                amp * (rng::tiled_noise(seed, lx / scale, ly / scale) * 2.0 - 1.0)
             }
         };
         self.base + pat + self.grad * (p.y - self.grad_y0)

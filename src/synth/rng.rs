@@ -96,6 +96,35 @@ pub fn value_noise(seed: u64, x: f32, y: f32) -> f32 {
     top + (bottom - top) * ty
 }
 
+/// Side of the lattice [`tiled_noise`] repeats over.
+const TILE: usize = 64;
+
+fn tile() -> &'static [f32] {
+    static TILE_VALUES: std::sync::OnceLock<Vec<f32>> = std::sync::OnceLock::new();
+    TILE_VALUES.get_or_init(|| {
+        (0..TILE * TILE)
+            .map(|i| lattice(0x7469_6c65, (i % TILE) as i32, (i / TILE) as i32))
+            .collect()
+    })
+}
+
+/// Smooth value noise in [0, 1) like [`value_noise`], but from a fixed 64x64 lattice
+/// (offset by `seed`) instead of hashing: it repeats every 64 units, which nobody sees on
+/// a coat, and costs a few table reads per pixel of every moving object.
+pub fn tiled_noise(seed: u64, x: f32, y: f32) -> f32 {
+    let t = tile();
+    let (fx, fy) = (x.floor(), y.floor());
+    let (tx, ty) = (smooth(x - fx), smooth(y - fy));
+    let m = TILE as i64 - 1;
+    let ix = (fx as i64 + (seed & 63) as i64) & m;
+    let iy = (fy as i64 + ((seed >> 6) & 63) as i64) & m;
+    let (ix1, iy1) = ((ix + 1) & m, (iy + 1) & m);
+    let at = |x: i64, y: i64| t[(y as usize) * TILE + x as usize];
+    let top = at(ix, iy) + (at(ix1, iy) - at(ix, iy)) * tx;
+    let bottom = at(ix, iy1) + (at(ix1, iy1) - at(ix, iy1)) * tx;
+    top + (bottom - top) * ty
+}
+
 /// Fractal noise in roughly [-1, 1]: `octaves` octaves of value noise, the first with
 /// lattice spacing `scale` pixels.
 pub fn fbm(seed: u64, x: f32, y: f32, scale: f32, octaves: u32) -> f32 {
@@ -140,6 +169,15 @@ mod tests {
             let n = fbm(3, r.range(-50.0, 50.0), r.range(-50.0, 50.0), 8.0, 3);
             assert!((-1.0..=1.0).contains(&n), "{n}");
         }
+    }
+
+    #[test]
+    fn tiled_noise_is_continuous_and_repeats() {
+        let a = tiled_noise(9, 3.999, 2.5);
+        let b = tiled_noise(9, 4.001, 2.5);
+        assert!((a - b).abs() < 0.01);
+        assert_eq!(tiled_noise(9, 1.25, 7.5), tiled_noise(9, 65.25, 7.5));
+        assert_ne!(tiled_noise(9, 1.25, 7.5), tiled_noise(10, 1.25, 7.5));
     }
 
     #[test]

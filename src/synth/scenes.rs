@@ -433,13 +433,7 @@ impl Builder {
         }
         let n = self.rng.int(5, 7);
         for _ in 0..n {
-            let side = self.any_side();
-            let y = self.walk_row(side);
-            let dir = self.rng.sign();
-            let t0 = self.rng.range(-4.0, 20.0);
-            let speed = self.rng.range(0.9, 1.8);
-            let a = self.walk_across(y, dir, t0, speed);
-            self.push(a);
+            self.random_walker((-4.0, 20.0), (0.9, 1.8));
         }
     }
 
@@ -621,13 +615,15 @@ impl Builder {
         });
     }
 
-    fn one_walker(&mut self) {
+    /// A pedestrian on either pavement, either way, entering within `t0` seconds at a
+    /// speed within `speed` metres per second.
+    fn random_walker(&mut self, t0: (f32, f32), speed: (f32, f32)) {
         let side = self.any_side();
         let y = self.walk_row(side);
         let dir = self.rng.sign();
-        let t0 = self.rng.range(0.3, 2.0);
-        let speed = self.rng.range(1.0, 1.5);
-        let a = self.walk_across(y, dir, t0, speed);
+        let t0 = self.rng.range(t0.0, t0.1);
+        let v = self.rng.range(speed.0, speed.1);
+        let a = self.walk_across(y, dir, t0, v);
         self.push(a);
     }
 
@@ -643,14 +639,9 @@ impl Builder {
             t0: 0.0,
             t1: 30.0,
         };
-        self.one_walker();
+        self.random_walker((0.3, 2.0), (1.0, 1.5));
         // A second walker later, in the changed light.
-        let side = self.any_side();
-        let y = self.walk_row(side);
-        let dir = self.rng.sign();
-        let t0 = self.rng.range(12.0, 16.0);
-        let a = self.walk_across(y, dir, t0, 1.3);
-        self.push(a);
+        self.random_walker((12.0, 16.0), (1.1, 1.5));
     }
 
     fn distant_targets(&mut self) {
@@ -663,13 +654,7 @@ impl Builder {
         }
         let n = self.rng.int(3, 4);
         for _ in 0..n {
-            let side = self.any_side();
-            let y = self.walk_row(side);
-            let dir = self.rng.sign();
-            let t0 = self.rng.range(-10.0, 6.0);
-            let v = self.rng.range(1.0, 1.6);
-            let a = self.walk_across(y, dir, t0, v);
-            self.push(a);
+            self.random_walker((-10.0, 6.0), (1.0, 1.6));
         }
     }
 

@@ -136,25 +136,31 @@ impl Default for SensorState {
 }
 
 /// JPEG-like loss: in each 8x8 block the mean is kept (coarsely) and the detail around it
-/// quantised, which flattens noise and leaves steps at block edges.
+/// quantised, which flattens noise and leaves steps at block edges. Integer arithmetic:
+/// this runs over every pixel of every frame.
 fn blockify(out: &mut [u8], w: usize, h: usize, stride: usize, step: f32) {
-    let inv = 1.0 / step;
+    let step = (step.round() as i32).max(1);
+    // The quantised residual for every residual -255..=255: a table read, not a division.
+    let mut quant = [0i16; 511];
+    for (i, q) in quant.iter_mut().enumerate() {
+        *q = ((i as i32 - 255 + step / 2).div_euclid(step) * step) as i16;
+    }
     for by in (0..h).step_by(8) {
         for bx in (0..w).step_by(8) {
             let (bw, bh) = ((w - bx).min(8), (h - by).min(8));
-            let mut sum = 0u32;
+            let n = (bw * bh) as i32;
+            let mut sum = 0i32;
             for y in by..by + bh {
-                sum += out[y * stride + bx..y * stride + bx + bw]
-                    .iter()
-                    .map(|&v| v as u32)
-                    .sum::<u32>();
+                for &v in &out[y * stride + bx..y * stride + bx + bw] {
+                    sum += v as i32;
+                }
             }
-            let mean = sum as f32 / (bw * bh) as f32;
-            let dc = (mean / 3.0).round() * 3.0;
+            let mean = (sum + n / 2) / n;
+            let dc = (mean + 1) / 3 * 3;
             for y in by..by + bh {
                 for v in &mut out[y * stride + bx..y * stride + bx + bw] {
-                    let r = ((*v as f32 - mean) * inv).round() * step;
-                    *v = (dc + r).round().clamp(0.0, 255.0) as u8;
+                    let r = quant[(*v as i32 - mean + 255) as usize] as i32;
+                    *v = (dc + r).clamp(0, 255) as u8;
                 }
             }
         }

@@ -279,22 +279,8 @@ impl Builder {
 
     /// A pedestrian walking straight across at row `y`, entering at `t0`.
     fn walk_across(&mut self, y: f32, dir: f32, t0: f32, speed: f32) -> ActorDef {
-        let body = self.walker();
-        self.walk_across_as(body, y, dir, t0, speed)
-    }
-
-    fn walk_across_as(&mut self, w: Walker, y: f32, dir: f32, t0: f32, speed: f32) -> ActorDef {
-        let (x0, x1) = (
-            self.off_screen(y, 0.6, dir, true),
-            self.off_screen(y, 0.6, dir, false),
-        );
-        let secs = (x1 - x0).abs() / (speed * self.ppm(y));
-        ActorDef {
-            id: self.next_id(),
-            body: Body::Walker(w),
-            dir,
-            path: Path::start(t0, pt(x0, y)).to(t0 + secs, pt(x1, y), Ease::Linear),
-        }
+        let body = Body::Walker(self.walker());
+        self.across(body, 0.6, y, dir, t0, speed)
     }
 
     /// A pedestrian that reaches column `x` at time `t` walking at `speed` along row `y`.
@@ -304,11 +290,18 @@ impl Builder {
         self.walk_across(y, dir, t0, speed)
     }
 
+    /// A car driving through in `lane` (the far lane goes left, the near lane right).
     fn car_across(&mut self, lane: usize, t0: f32, speed: f32) -> ActorDef {
         let look = CarLook::random(&mut self.rng);
         let y = self.def.layout.lanes[lane];
         let dir = if lane == 0 { -1.0 } else { 1.0 };
         let half = look.length * 0.55;
+        self.across(Body::Car(look), half, y, dir, t0, speed)
+    }
+
+    /// `body` (`half` metres wide each side) crossing the whole view along row `y` at
+    /// `speed` metres per second, entering at `t0`.
+    fn across(&mut self, body: Body, half: f32, y: f32, dir: f32, t0: f32, speed: f32) -> ActorDef {
         let (x0, x1) = (
             self.off_screen(y, half, dir, true),
             self.off_screen(y, half, dir, false),
@@ -316,7 +309,7 @@ impl Builder {
         let secs = (x1 - x0).abs() / (speed * self.ppm(y));
         ActorDef {
             id: self.next_id(),
-            body: Body::Car(look),
+            body,
             dir,
             path: Path::start(t0, pt(x0, y)).to(t0 + secs, pt(x1, y), Ease::Linear),
         }

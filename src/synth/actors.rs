@@ -278,6 +278,8 @@ pub struct CarLook {
     pub window: f32,
     pub rim: f32,
     pub dirt_seed: u64,
+    /// Someone at the wheel (a dark head behind the side window); not in parked cars.
+    pub driver: bool,
 }
 
 impl CarLook {
@@ -302,6 +304,7 @@ impl CarLook {
             window: rng.range(25.0, 70.0),
             rim: rng.range(100.0, 180.0),
             dirt_seed: rng.next_u64(),
+            driver: true,
         }
     }
 
@@ -377,6 +380,15 @@ impl CarLook {
             })
             .with_grad(20.0 / (h * at.ppm).max(1.0), at.foot.y - h * at.ppm);
         out.push(poly(&glass, glass_tone));
+        if self.driver {
+            let seat = if self.kind == CarKind::Van { 0.08 } else { 0.0 };
+            out.push(ellipse(
+                p(seat, h - 0.32),
+                0.1 * at.ppm,
+                0.12 * at.ppm,
+                Tone::flat(self.window * 0.55),
+            ));
+        }
         // Pillar between the side windows, shoulder highlight, door seams, bumpers, lights.
         let pillar = if self.kind == CarKind::Van {
             -0.2

@@ -525,7 +525,10 @@ impl Builder {
             (w * self.rng.range(0.6, 0.75), w * self.rng.range(0.25, 0.4))
         };
         self.pole_at(xp, hi);
-        let look = CarLook::random(&mut self.rng);
+        let look = CarLook {
+            driver: false,
+            ..CarLook::random(&mut self.rng)
+        };
         self.def.props.push(Prop::ParkedCar {
             foot_x: xc,
             foot_y: parking,

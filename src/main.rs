@@ -36,6 +36,8 @@ enum Command {
     Run(cli::run::RunArgs),
     /// Check a config file and report every error in it.
     CheckConfig(cli::check_config::CheckConfigArgs),
+    /// List a V4L2 device's formats, negotiate one, capture frames and report as JSON.
+    Probe(cli::probe::ProbeArgs),
 }
 
 fn init_logging(level: &str, json: bool) {
@@ -60,6 +62,7 @@ fn main() -> ExitCode {
         Command::Train(args) => cli::train::run(args),
         Command::Run(args) => cli::run::run(args),
         Command::CheckConfig(args) => cli::check_config::run(args),
+        Command::Probe(args) => cli::probe::run(args),
     };
     match result {
         Ok(code) => code,

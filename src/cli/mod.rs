@@ -3,6 +3,7 @@
 
 pub mod check_config;
 pub mod eval;
+pub mod probe;
 pub mod replay;
 pub mod run;
 pub mod synth;

@@ -187,9 +187,8 @@ fn yuyv_luma(layout: &Layout, src: &[u8], dst: &mut [u8]) -> Result<(), ConvertE
     Ok(())
 }
 
-/// MJPG: decode to luma only. Webcam MJPEG often omits the Huffman tables (DHT) and relies
-/// on the standard ones (ITU T.81 K.3); zune-jpeg supplies them. Strict mode plus an EOI
-/// check turn a truncated or damaged frame into an error instead of a half-grey image.
+/// MJPG: decode to luma only. Strict mode plus an EOI check turn a truncated or damaged
+/// frame into an error instead of a half-grey image.
 fn mjpg_luma(layout: &Layout, src: &[u8], dst: &mut [u8]) -> Result<(), ConvertError> {
     if src.len() < 4 || src[..2] != [0xFF, 0xD8] {
         return Err(ConvertError::Jpeg(format!(
@@ -203,6 +202,39 @@ fn mjpg_luma(layout: &Layout, src: &[u8], dst: &mut [u8]) -> Result<(), ConvertE
             src.len()
         )));
     }
+    if needs_avi1_marker(src) {
+        let mut patched = Vec::with_capacity(src.len() + AVI1_APP0.len());
+        patched.extend_from_slice(&src[..2]);
+        patched.extend_from_slice(&AVI1_APP0);
+        patched.extend_from_slice(&src[2..]);
+        return decode_luma(layout, &patched, dst);
+    }
+    decode_luma(layout, src, dst)
+}
+
+/// An APP0 segment with the AVI1 tag, as AVI MJPEG frames carry it.
+const AVI1_APP0: [u8; 9] = [0xFF, 0xE0, 0x00, 0x07, b'A', b'V', b'I', b'1', 0];
+
+/// Webcam MJPEG often omits the Huffman tables (DHT) and relies on the standard ones
+/// (ITU T.81 K.3, as the OpenDML AVI spec fixes them). zune-jpeg supplies the standard
+/// tables only for frames tagged `AVI1`, so an untagged frame without DHT gets the tag.
+fn needs_avi1_marker(src: &[u8]) -> bool {
+    let mut i = 2;
+    while i + 4 <= src.len() && src[i] == 0xFF {
+        let marker = src[i + 1];
+        let len = usize::from(u16::from_be_bytes([src[i + 2], src[i + 3]]));
+        match marker {
+            0xC4 => return false,
+            0xE0 if src[i + 4..].starts_with(b"AVI1") => return false,
+            0xDA => return true,
+            _ => i += 2 + len,
+        }
+    }
+    // Headers that end before a scan: not patched, the decoder reports what is wrong.
+    false
+}
+
+fn decode_luma(layout: &Layout, src: &[u8], dst: &mut [u8]) -> Result<(), ConvertError> {
     let options = DecoderOptions::default()
         .jpeg_set_out_colorspace(ColorSpace::Luma)
         .set_strict_mode(true)

@@ -1,1 +1,143 @@
 //! The daemon: capture thread, pipeline thread, shared state, service integration.
+//!
+//! ```text
+//!  FrameSource --(capture thread)--> frames: bounded crossbeam channel (drop oldest)
+//!        \--> status: bounded channel (source.lost / source.restored)
+//!                        pipeline thread: Core::process, publishes via ArcSwap,
+//!                        events into a bounded ring + tokio broadcast, watchdog tick
+//!  API (tokio + axum) reads the ArcSwaps and subscribes to the broadcast.
+//! ```
+
+pub mod capture;
+pub mod events;
+pub mod fault;
+pub mod pipeline;
+pub mod source;
+pub mod state;
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use crate::config::Config;
+use crate::core::Core;
+
+pub use capture::CapturedFrame;
+pub use events::{EventHub, EventRecord};
+pub use pipeline::Control;
+pub use source::{SourceFactory, SourceSpec};
+pub use state::{Latest, PipelineStats, Shared, SourceState, SourceStatus};
+
+/// Errors starting the daemon.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    #[error("bad source {input:?}: {message}")]
+    Source { input: String, message: String },
+    #[error("cannot start the {what} thread: {source}")]
+    Thread {
+        what: &'static str,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// The running capture and pipeline threads, and what the API reads.
+pub struct Daemon {
+    pub shared: Arc<Shared>,
+    control: crossbeam_channel::Sender<Control>,
+    stop: Arc<AtomicBool>,
+    capture: Option<JoinHandle<()>>,
+    pipeline: Option<JoinHandle<()>>,
+}
+
+impl Daemon {
+    /// Starts capture from `factory` and the pipeline with `config`'s core. `watchdog` is
+    /// the systemd watchdog interval, when there is one.
+    pub fn start(
+        config: &Config,
+        factory: Box<dyn SourceFactory>,
+        core: Core,
+        watchdog: Option<Duration>,
+    ) -> Result<Daemon, DaemonError> {
+        let shared = Arc::new(Shared::new(config, factory.describe()));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (frames_tx, frames_rx) = crossbeam_channel::bounded(config.capture.queue);
+        let (status_tx, status_rx) = crossbeam_channel::bounded(capture::STATUS_QUEUE);
+        let (control_tx, control_rx) = crossbeam_channel::bounded(pipeline::CONTROL_QUEUE);
+        let capture = capture::Capture {
+            factory,
+            frames: frames_tx,
+            frames_drain: frames_rx.clone(),
+            status: status_tx,
+            shared: Arc::clone(&shared),
+            config: config.capture.clone(),
+            stop: Arc::clone(&stop),
+        };
+        let capture = std::thread::Builder::new()
+            .name("vigil-capture".into())
+            .spawn(move || capture.run())
+            .map_err(|source| DaemonError::Thread {
+                what: "capture",
+                source,
+            })?;
+        let pipeline = pipeline::Pipeline::new(
+            core,
+            frames_rx,
+            status_rx,
+            control_rx,
+            Arc::clone(&shared),
+            watchdog,
+            Arc::clone(&stop),
+        );
+        let pipeline = std::thread::Builder::new()
+            .name("vigil-pipeline".into())
+            .spawn(move || pipeline.run())
+            .map_err(|source| DaemonError::Thread {
+                what: "pipeline",
+                source,
+            })?;
+        Ok(Daemon {
+            shared,
+            control: control_tx,
+            stop,
+            capture: Some(capture),
+            pipeline: Some(pipeline),
+        })
+    }
+
+    /// Hands a control message to the pipeline (false if its queue is full or it ended).
+    pub fn control(&self, msg: Control) -> bool {
+        self.control.try_send(msg).is_ok()
+    }
+
+    /// Stops capture and lets the pipeline finish the frame it is on. Waits at most
+    /// `deadline` for both threads; returns false if one was still running (a camera
+    /// stuck in a driver call), which the caller may then abandon.
+    pub fn shutdown(&mut self, deadline: Duration) -> bool {
+        self.stop.store(true, Ordering::SeqCst);
+        let until = Instant::now() + deadline;
+        let mut clean = true;
+        // Capture first: when it ends it drops the frame sender and the pipeline drains out.
+        for handle in [self.capture.take(), self.pipeline.take()]
+            .into_iter()
+            .flatten()
+        {
+            while !handle.is_finished() && Instant::now() < until {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            if handle.is_finished() {
+                let _ = handle.join();
+            } else {
+                clean = false;
+            }
+        }
+        clean
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+    }
+}

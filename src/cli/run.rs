@@ -1,10 +1,201 @@
-//! `vigil run`.
+//! `vigil run`: the daemon.
 
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Duration;
+
+use anyhow::Context;
+use tokio::signal::unix::{SignalKind, signal};
+use tokio::sync::watch;
+
+use vigil::api::{self, ApiOptions, AppState};
+use vigil::config::{Config, ConfigError};
+use vigil::core::{ClassifierModel, Core};
+use vigil::daemon::{Control, Daemon, SourceSpec};
+
+/// How long shutdown may take in all (the service manager gets an exit within 2 s).
+const SHUTDOWN_BUDGET: Duration = Duration::from_millis(1500);
 
 #[derive(clap::Args)]
-pub struct RunArgs {}
+pub struct RunArgs {
+    /// Config file (the service uses /etc/vigil/vigil.toml); without one, the defaults.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Source, overriding `source.input`: /dev/videoN, FILE.y4m, synthetic[:SCENE] or
+    /// faulty:PLAN:INNER.
+    #[arg(long)]
+    source: Option<String>,
+    /// Address to serve the API on, overriding `api.listen` (port 0 picks a free one).
+    #[arg(long)]
+    listen: Option<String>,
+}
 
-pub fn run(_args: RunArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`vigil run` is not built yet")
+/// A checked config and what it refers to, ready to run.
+pub struct Prepared {
+    pub config: Config,
+    pub source: SourceSpec,
+    pub token: Option<String>,
+    pub model: ClassifierModel,
+    pub listen: SocketAddr,
+}
+
+/// Loads `path` (or the defaults), applies the command-line overrides and checks it all,
+/// including what the config refers to (token file, classifier model, source syntax).
+pub fn prepare(
+    path: Option<&Path>,
+    source: Option<&str>,
+    listen: Option<&str>,
+) -> Result<Prepared, ConfigError> {
+    let origin = path.map_or("<defaults>".to_string(), |p| p.display().to_string());
+    let mut config = match path {
+        Some(p) => Config::load(p)?,
+        None => Config::default(),
+    };
+    if let Some(s) = source {
+        config.source.input = s.to_string();
+    }
+    if let Some(l) = listen {
+        config.api.listen = l.to_string();
+    }
+    let mut problems = config.validate();
+    let spec = SourceSpec::parse(&config.source.input, &config.source)
+        .map_err(|e| problems.push(format!("source.input: {e}")))
+        .ok();
+    let token = config
+        .api_token()
+        .map_err(|e| problems.extend(e.problems))
+        .ok()
+        .flatten();
+    let model = config
+        .classifier_model()
+        .map_err(|e| problems.extend(e.problems))
+        .ok();
+    let listen_addr = config.api.listen.parse::<SocketAddr>().ok();
+    match (spec, model, listen_addr) {
+        (Some(source), Some(model), Some(listen)) if problems.is_empty() => Ok(Prepared {
+            config,
+            source,
+            token,
+            model,
+            listen,
+        }),
+        _ => Err(ConfigError { origin, problems }),
+    }
+}
+
+pub fn run(args: RunArgs) -> anyhow::Result<ExitCode> {
+    let prepared = prepare(
+        args.config.as_deref(),
+        args.source.as_deref(),
+        args.listen.as_deref(),
+    )?;
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .thread_name("vigil-api")
+        .enable_all()
+        .build()
+        .context("cannot start the async runtime")?;
+    runtime.block_on(serve(prepared, args))
+}
+
+/// The systemd watchdog interval, when the service manager set one.
+fn watchdog_interval() -> Option<Duration> {
+    let mut usec = 0;
+    sd_notify::watchdog_enabled(false, &mut usec).then(|| Duration::from_micros(usec))
+}
+
+async fn serve(prepared: Prepared, args: RunArgs) -> anyhow::Result<ExitCode> {
+    let Prepared {
+        mut config,
+        source,
+        token,
+        model,
+        listen,
+    } = prepared;
+    let listener = tokio::net::TcpListener::bind(listen)
+        .await
+        .with_context(|| format!("cannot listen on {listen}"))?;
+    let bound = listener.local_addr().context("listening socket")?;
+    let core = Core::new(config.core.clone(), model);
+    let mut daemon = Daemon::start(&config, source.into_factory(), core, watchdog_interval())?;
+    let (stop_tx, stop_rx) = watch::channel(false);
+    let app = api::router(AppState {
+        shared: daemon.shared.clone(),
+        options: std::sync::Arc::new(ApiOptions::from_config(&config.api, token)),
+        shutdown: stop_rx.clone(),
+    });
+    let mut server_stop = stop_rx.clone();
+    let server = tokio::spawn(
+        axum::serve(listener, app)
+            .with_graceful_shutdown(async move {
+                let _ = server_stop.wait_for(|s| *s).await;
+            })
+            .into_future(),
+    );
+    // The one line a user (and `make demo`, and the tests) need: where the API is.
+    println!("vigil: API on http://{bound}/ (try http://{bound}/api/v1/status)");
+    tracing::info!(%bound, input = %config.source.input, "vigil running");
+    let _ = sd_notify::notify(false, &[sd_notify::NotifyState::Ready]);
+
+    let mut term = signal(SignalKind::terminate()).context("SIGTERM handler")?;
+    let mut int = signal(SignalKind::interrupt()).context("SIGINT handler")?;
+    let mut hup = signal(SignalKind::hangup()).context("SIGHUP handler")?;
+    loop {
+        tokio::select! {
+            _ = term.recv() => break,
+            _ = int.recv() => break,
+            _ = hup.recv() => reload(&args, &mut config, &daemon),
+        }
+    }
+
+    tracing::info!("stopping");
+    let _ = sd_notify::notify(false, &[sd_notify::NotifyState::Stopping]);
+    // Capture stops and the pipeline finishes its frame; then websockets get their close
+    // frame and the server drains. Whatever is still stuck after the budget (a camera in
+    // a driver call) is abandoned: the process exits anyway.
+    let threads_clean = tokio::task::block_in_place(|| daemon.shutdown(SHUTDOWN_BUDGET / 2));
+    let _ = stop_tx.send(true);
+    let server_clean = tokio::time::timeout(SHUTDOWN_BUDGET / 2, server)
+        .await
+        .is_ok();
+    if !threads_clean || !server_clean {
+        tracing::warn!(threads_clean, server_clean, "shutdown budget ran out");
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// SIGHUP: reread the config file; apply what can change live (the `[core]` section and the
+/// classifier), say which other changes need a restart. A bad file changes nothing.
+fn reload(args: &RunArgs, current: &mut Config, daemon: &Daemon) {
+    let Some(path) = args.config.as_deref() else {
+        tracing::warn!("SIGHUP: no --config file to reload");
+        return;
+    };
+    let new = match prepare(Some(path), args.source.as_deref(), args.listen.as_deref()) {
+        Ok(p) => p,
+        Err(e) => {
+            tracing::error!("SIGHUP: config not reloaded: {e}");
+            return;
+        }
+    };
+    let changed = current.changed_keys(&new.config);
+    let (live, restart): (Vec<_>, Vec<_>) = changed
+        .into_iter()
+        .partition(|k| k.starts_with("core.") || k.starts_with("classifier."));
+    for key in &restart {
+        tracing::warn!(key = %key, "SIGHUP: this change needs a restart; kept the running value");
+    }
+    // The classifier file may have changed even when its path did not: always reapply.
+    let applied = daemon.control(Control::Reconfigure {
+        config: new.config.core.clone(),
+        model: new.model,
+    });
+    if applied {
+        tracing::info!(changed = ?live, "SIGHUP: core and classifier reloaded");
+        current.core = new.config.core;
+        current.classifier = new.config.classifier;
+    } else {
+        tracing::error!("SIGHUP: the pipeline did not take the new config (busy); try again");
+    }
 }

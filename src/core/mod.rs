@@ -1,13 +1,36 @@
-//! The vision core: the method of Lipton, Fujiyoshi & Patil (1998).
+//! The vision core: the method of Lipton, Fujiyoshi & Patil (1998), and vigil's extension
+//! of it (three-frame differencing with an adaptive background, after Collins et al. 2000).
 //!
 //! Pure: frames in; live targets, events and per-frame stats out. No I/O, no threads, no
-//! async, no clock reads (stage times come from a [`Stopwatch`] the caller supplies).
+//! async, no clock reads (stage times come from a [`Stopwatch`] the caller supplies). Every
+//! buffer is owned by the [`Core`] and reused, so a steady stream allocates nothing.
+//!
+//! Stages per frame: differencing (§2) -> motion regions (§2) -> tracking of classified
+//! targets (§4), which claims the regions it explains -> temporal consistency of the rest
+//! (§3), which promotes potential targets to tracked targets once classified.
 
+pub mod classifier;
+pub mod config;
+pub mod consistency;
+pub mod difference;
+pub mod mask;
+pub mod morph;
+pub mod regions;
+pub mod template;
+pub mod track;
 pub mod types;
 
+pub use classifier::{ClassModel, ClassifierModel, Feature, Features, ModelError};
+pub use config::{CoreConfig, Mode, Rect, Threshold};
+pub use mask::{IgnoreMask, MaskError, parse_pgm_mask};
+pub use regions::Region;
 pub use types::*;
 
 use crate::frame::Frame;
+use consistency::{Potential, histogram_peak, mutual_proximity};
+use difference::BackgroundStep;
+use template::Planes;
+use track::Track;
 
 /// Measures elapsed time for the per-stage stats. The core never reads a clock itself; the
 /// binary passes one that does, tests pass [`NoStopwatch`].
@@ -37,77 +60,619 @@ pub enum CoreError {
         expected_width: usize,
         expected_height: usize,
     },
+    #[error("frame {seq} is empty ({width}x{height})")]
+    EmptyFrame {
+        seq: u64,
+        width: usize,
+        height: usize,
+    },
 }
 
-/// Every parameter of the core, as the `[core]` section of `config/vigil.toml`.
-#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct CoreConfig {}
+/// Rows sampled for the noise histogram (every 4th: the median needs no more).
+const NOISE_ROW_STEP: usize = 4;
+/// Rows sampled for the global brightness offset.
+const OFFSET_ROW_STEP: usize = 8;
 
-impl CoreConfig {
-    /// Every invalid value, each as `key.path: what is wrong` (paths relative to `[core]`).
-    pub fn validate(&self) -> Vec<String> {
-        Vec::new()
-    }
-}
-
-/// The classifier's class models (§3.2): data, loaded from `classifier.toml` by the caller
-/// or built in.
-#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
-pub struct ClassifierModel {}
-
-impl ClassifierModel {
-    /// The model shipped with vigil (`config/classifier.toml`, compiled in).
-    pub fn builtin() -> Self {
-        ClassifierModel::default()
-    }
+/// Per-frame images, all `width * height`, owned and reused.
+#[derive(Default)]
+struct Buffers {
+    width: usize,
+    height: usize,
+    cur: Vec<u8>,
+    prev1: Vec<u8>,
+    prev2: Vec<u8>,
+    /// Previous frames available (0, 1 or 2).
+    history: usize,
+    motion: Vec<u8>,
+    scratch: Vec<u8>,
+    background: Vec<u16>,
+    background_ready: bool,
+    /// 1 where the background must not learn (tracked targets' boxes).
+    frozen: Vec<u8>,
+    frozen_rects: Vec<(usize, usize, usize, usize)>,
+    /// 1 = detect, 0 = ignore.
+    mask: Vec<u8>,
+    masked: bool,
 }
 
 /// The vision core's state for one camera.
 pub struct Core {
+    config: CoreConfig,
+    model: ClassifierModel,
+    ignore: Option<IgnoreMask>,
+    buf: Buffers,
+    labeller: regions::Labeller,
+    regions: Vec<Region>,
+    features: Vec<Features>,
+    classes: Vec<TargetClass>,
+    /// Tracks explaining each region this frame.
+    claims: Vec<u8>,
+    potentials: Vec<Potential>,
+    next_potentials: Vec<Potential>,
+    tracks: Vec<Track>,
+    next_id: u64,
+    sigma: Option<f32>,
+    noise_hist: Box<[u32; 256]>,
+    offset_hist: Box<[u32; 512]>,
+    matches: Vec<u32>,
+    nearest: Vec<u32>,
+    spare_targets: Vec<Target>,
     output: CoreOutput,
-    size: Option<(usize, usize)>,
 }
 
 impl Core {
-    pub fn new(_config: CoreConfig, _model: ClassifierModel) -> Self {
+    pub fn new(config: CoreConfig, model: ClassifierModel) -> Self {
         Core {
+            config,
+            model,
+            ignore: None,
+            buf: Buffers::default(),
+            labeller: regions::Labeller::default(),
+            regions: Vec::new(),
+            features: Vec::new(),
+            classes: Vec::new(),
+            claims: Vec::new(),
+            potentials: Vec::new(),
+            next_potentials: Vec::new(),
+            tracks: Vec::new(),
+            next_id: 1,
+            sigma: None,
+            noise_hist: Box::new([0; 256]),
+            offset_hist: Box::new([0; 512]),
+            matches: Vec::new(),
+            nearest: Vec::new(),
+            spare_targets: Vec::new(),
             output: CoreOutput::default(),
-            size: None,
+        }
+    }
+
+    pub fn config(&self) -> &CoreConfig {
+        &self.config
+    }
+
+    pub fn model(&self) -> &ClassifierModel {
+        &self.model
+    }
+
+    /// Live reload (SIGHUP): new parameters and class models; tracks, potential targets and
+    /// the background are kept.
+    pub fn reconfigure(&mut self, config: CoreConfig, model: ClassifierModel) {
+        let masks_changed = config.regions.ignore != self.config.regions.ignore;
+        self.config = config;
+        self.model = model;
+        if masks_changed {
+            self.rebuild_mask();
+        }
+    }
+
+    /// Sets (or with `None` clears) the PGM ignore mask; the config's rectangles apply too.
+    pub fn set_ignore_mask(&mut self, mask: Option<IgnoreMask>) {
+        self.ignore = mask;
+        self.rebuild_mask();
+    }
+
+    fn rebuild_mask(&mut self) {
+        let (w, h) = (self.buf.width, self.buf.height);
+        if w > 0 {
+            self.buf.masked = mask::build_mask(
+                &mut self.buf.mask,
+                w,
+                h,
+                self.ignore.as_ref(),
+                &self.config.regions.ignore,
+            );
         }
     }
 
     /// Forgets the previous frame (after a camera reconnect) so the next frame makes no
-    /// motion against a stale one. Tracks are kept.
+    /// motion against a stale one. Tracks are kept; the background is relearnt.
     pub fn reset_previous_frame(&mut self) {
-        self.size = None;
+        self.buf.history = 0;
+        self.buf.background_ready = false;
+    }
+
+    /// The motion image of the last frame (0 or 1 per pixel, packed), after clean-up.
+    pub fn motion_image(&self) -> &[u8] {
+        &self.buf.motion
+    }
+
+    /// The motion regions of the last frame, with their features and ID(x).
+    pub fn regions(&self) -> impl Iterator<Item = (&Region, &Features, TargetClass)> {
+        self.regions
+            .iter()
+            .zip(&self.features)
+            .zip(&self.classes)
+            .map(|((r, f), c)| (r, f, *c))
     }
 
     /// Processes one frame.
     pub fn process(
         &mut self,
         frame: &Frame,
-        _clock: &dyn Stopwatch,
+        clock: &dyn Stopwatch,
     ) -> Result<&CoreOutput, CoreError> {
-        if let Some((w, h)) = self.size {
-            if (w, h) != (frame.width(), frame.height()) {
-                return Err(CoreError::SizeChanged {
-                    seq: frame.seq(),
-                    width: frame.width(),
-                    height: frame.height(),
-                    expected_width: w,
-                    expected_height: h,
-                });
-            }
-        }
-        self.size = Some((frame.width(), frame.height()));
-        self.output.events.clear();
+        let t0 = clock.now_ns();
+        self.check_size(frame)?;
+        self.recycle_output();
         self.output.stats = FrameStats {
             seq: frame.seq(),
             ..FrameStats::default()
         };
+        self.load_frame(frame);
+        let seq = frame.seq();
+
+        let ran = self.difference(seq);
+        let t1 = clock.now_ns();
+        self.find_regions(ran);
+        let t2 = clock.now_ns();
+        if ran {
+            self.track(seq);
+        }
+        let t3 = clock.now_ns();
+        if ran {
+            self.consistency(seq);
+        }
+        let t4 = clock.now_ns();
+        self.paint_frozen();
+        self.rotate();
+        self.fill_output();
+        let s = &mut self.output.stats;
+        s.regions = self.regions.len() as u32;
+        s.potential_targets = self.potentials.len() as u32;
+        s.times = StageTimes {
+            difference_ns: t1.saturating_sub(t0),
+            regions_ns: t2.saturating_sub(t1),
+            track_ns: t3.saturating_sub(t2),
+            classify_ns: t4.saturating_sub(t3),
+            total_ns: clock.now_ns().saturating_sub(t0),
+        };
         Ok(&self.output)
     }
+
+    fn check_size(&mut self, frame: &Frame) -> Result<(), CoreError> {
+        let (w, h) = (frame.width(), frame.height());
+        if w == 0 || h == 0 || frame.data().len() < w * h.min(1) {
+            return Err(CoreError::EmptyFrame {
+                seq: frame.seq(),
+                width: w,
+                height: h,
+            });
+        }
+        if self.buf.width == 0 {
+            self.allocate(w, h);
+        } else if (w, h) != (self.buf.width, self.buf.height) {
+            return Err(CoreError::SizeChanged {
+                seq: frame.seq(),
+                width: w,
+                height: h,
+                expected_width: self.buf.width,
+                expected_height: self.buf.height,
+            });
+        }
+        Ok(())
+    }
+
+    fn allocate(&mut self, w: usize, h: usize) {
+        let n = w * h;
+        let b = &mut self.buf;
+        b.width = w;
+        b.height = h;
+        for v in [
+            &mut b.cur,
+            &mut b.prev1,
+            &mut b.prev2,
+            &mut b.motion,
+            &mut b.scratch,
+            &mut b.frozen,
+        ] {
+            v.clear();
+            v.resize(n, 0);
+        }
+        b.background.clear();
+        b.background.resize(n, 0);
+        self.rebuild_mask();
+    }
+
+    fn load_frame(&mut self, frame: &Frame) {
+        let w = self.buf.width;
+        for (y, dst) in self.buf.cur.chunks_exact_mut(w).enumerate() {
+            dst.copy_from_slice(frame.row(y));
+        }
+    }
+
+    /// Moves the target snapshots of the last output back to the spare pool.
+    fn recycle_output(&mut self) {
+        let out = &mut self.output;
+        self.spare_targets.extend(out.targets.drain(..));
+        for e in out.events.drain(..) {
+            if let Some(t) = e.target {
+                self.spare_targets.push(t);
+            }
+        }
+    }
+
+    /// Stage 1: the motion image. Returns false when the frame makes no motion regions (no
+    /// previous frame, or the global change guard fired).
+    fn difference(&mut self, seq: u64) -> bool {
+        let cfg = &self.config.difference;
+        let b = &mut self.buf;
+        if !b.background_ready {
+            difference::init_background(&b.cur, &mut b.background);
+            b.background_ready = true;
+        }
+        if b.history == 0 {
+            b.motion.fill(0);
+            return false;
+        }
+        difference::diff_histogram(
+            &b.cur,
+            &b.prev1,
+            b.width,
+            NOISE_ROW_STEP,
+            &mut self.noise_hist,
+        );
+        let estimate = difference::sigma_from_histogram(&self.noise_hist);
+        let t = match cfg.threshold {
+            Threshold::Fixed(t) => t,
+            Threshold::Auto(_) => {
+                let sigma = self.sigma.unwrap_or(estimate);
+                (cfg.k * sigma).max(cfg.threshold_floor)
+            }
+        };
+        let changed = difference::share_at_or_above(&self.noise_hist, t);
+        let stats = &mut self.output.stats;
+        stats.threshold = t;
+        if changed > cfg.global_change_share {
+            stats.global_change = true;
+            stats.noise_sigma = self.sigma.unwrap_or(estimate);
+            self.output.events.push(Event {
+                kind: EventKind::LightingChange {
+                    changed_share: changed,
+                },
+                frame_seq: seq,
+                target: None,
+            });
+            difference::reset_background(&b.cur, &mut b.background);
+            b.motion.fill(0);
+            return false;
+        }
+        let s = cfg.sigma_smoothing;
+        let sigma = self
+            .sigma
+            .map_or(estimate, |old| old + s * (estimate - old));
+        self.sigma = Some(sigma);
+        stats.noise_sigma = sigma;
+        let level = difference::threshold_level(t);
+        match self.config.mode {
+            Mode::Paper => difference::two_frame(&b.cur, &b.prev1, level, &mut b.motion),
+            Mode::Vigil => {
+                let bc = &self.config.background;
+                // The difference image's sigma is the sensor's times sqrt(2); I - B has the
+                // sensor's (the background is an average).
+                let tb = (bc.k * sigma / std::f32::consts::SQRT_2).max(bc.threshold_floor);
+                let offset = if bc.compensate_offset {
+                    difference::background_offset(
+                        &b.cur,
+                        &b.background,
+                        b.width,
+                        OFFSET_ROW_STEP,
+                        &mut self.offset_hist,
+                    )
+                } else {
+                    0.0
+                };
+                let prev2 = if b.history >= 2 { &b.prev2 } else { &b.prev1 };
+                let step = BackgroundStep {
+                    level,
+                    fg_level: (tb * difference::BG_ONE as f32) as i32,
+                    offset: (offset * difference::BG_ONE as f32) as i32,
+                    rate: (bc.learning_rate * 4096.0).round().max(1.0) as i32,
+                };
+                difference::three_frame_background(
+                    &b.cur,
+                    &b.prev1,
+                    prev2,
+                    &b.frozen,
+                    &mut b.background,
+                    &mut b.motion,
+                    step,
+                );
+            }
+        }
+        if b.masked {
+            for (m, &k) in b.motion.iter_mut().zip(&b.mask) {
+                *m &= k;
+            }
+        }
+        true
+    }
+
+    /// Stage 2: clean-up, connected components, features and ID(x) per region.
+    fn find_regions(&mut self, ran: bool) {
+        self.regions.clear();
+        self.features.clear();
+        self.classes.clear();
+        let b = &mut self.buf;
+        if !ran {
+            return;
+        }
+        let rc = &self.config.regions;
+        morph::clean_up(
+            &mut b.motion,
+            &mut b.scratch,
+            b.width,
+            rc.open_iterations,
+            rc.close_iterations,
+        );
+        self.output.stats.motion_pixels = b.motion.iter().map(|&m| u32::from(m)).sum();
+        self.labeller
+            .label(&b.motion, b.width, rc.min_area, &mut self.regions);
+        let frame_pixels = b.width * b.height;
+        for r in &self.regions {
+            let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), frame_pixels);
+            self.features.push(f);
+            self.classes.push(self.model.classify(&f));
+        }
+        self.claims.clear();
+        self.claims.resize(self.regions.len(), 0);
+    }
+
+    fn planes(&self) -> Planes<'_> {
+        Planes {
+            image: &self.buf.cur,
+            motion: &self.buf.motion,
+            width: self.buf.width,
+            height: self.buf.height,
+        }
+    }
+
+    /// Stage 3: motion-guided template tracking of classified targets (§4).
+    fn track(&mut self, seq: u64) {
+        let vigil = self.config.mode == Mode::Vigil;
+        let tc = self.config.tracking.clone();
+        // Match every track first, then update: a region two tracks both explain (an
+        // occlusion) is known to be shared before either uses it for its box.
+        let mut i = 0;
+        while i < self.tracks.len() {
+            let m = track::best_match(&self.tracks[i], self.planes(), &self.regions, &tc, vigil);
+            if let Some(r) = m.region {
+                self.claims[r] = self.claims[r].saturating_add(1);
+            }
+            self.tracks[i].pending = m;
+            i += 1;
+        }
+        let (w, h) = (self.buf.width, self.buf.height);
+        for i in 0..self.tracks.len() {
+            let m = self.tracks[i].pending;
+            let shared = m.region.is_some_and(|r| self.claims[r] > 1);
+            let planes = Planes {
+                image: &self.buf.cur,
+                motion: &self.buf.motion,
+                width: w,
+                height: h,
+            };
+            let class_of = m.region.filter(|_| !shared).map(|r| self.classes[r]);
+            let region = m.region.map(|r| self.regions[r]);
+            let ev = self.tracks[i].apply(planes, m, region, shared, class_of, &tc, vigil);
+            let t = &self.tracks[i];
+            if t.reported {
+                for kind in ev.into_iter().flatten() {
+                    let target = snapshot(&mut self.spare_targets, t);
+                    self.output.events.push(Event {
+                        kind,
+                        frame_seq: seq,
+                        target: Some(target),
+                    });
+                }
+            }
+        }
+        // Regions whose centre lies inside a track's box belong to it (a target split in
+        // two by the differencing must not start a second potential target).
+        for (r, c) in self.regions.iter().zip(self.claims.iter_mut()) {
+            if *c == 0 && self.tracks.iter().any(|t| t.contains(r.cx, r.cy, 2.0)) {
+                *c = 1;
+            }
+        }
+        if vigil {
+            track::drop_duplicates(&mut self.tracks);
+        }
+        for t in &mut self.tracks {
+            if !t.lost && t.leaves(w, h) {
+                t.lost = true;
+            }
+        }
+        for t in &self.tracks {
+            if t.lost && t.reported {
+                let target = snapshot(&mut self.spare_targets, t);
+                self.output.events.push(Event {
+                    kind: EventKind::TargetLost,
+                    frame_seq: seq,
+                    target: Some(target),
+                });
+            }
+        }
+        self.tracks.retain(|t| !t.lost);
+    }
+
+    /// Stage 4: temporal consistency of the regions no track explains (§3.1), and
+    /// classification of potential targets that persisted for t_class (§3.3).
+    fn consistency(&mut self, seq: u64) {
+        let cc = &self.config.classify;
+        let w = self.buf.width as f32;
+        let gate_px = cc.gate * w;
+        let free = |j: usize, claims: &[u8]| claims[j] == 0;
+        let regions = &self.regions;
+        let claims = &self.claims;
+        mutual_proximity(
+            |i| (self.potentials[i].region.cx, self.potentials[i].region.cy),
+            self.potentials.len(),
+            |j| (regions[j].cx, regions[j].cy),
+            |j| {
+                if !free(j, claims) {
+                    return 0.0;
+                }
+                let r = &regions[j];
+                let diag = ((r.width() as f32).powi(2) + (r.height() as f32).powi(2)).sqrt();
+                gate_px.max(0.5 * diag)
+            },
+            regions.len(),
+            &mut self.matches,
+            &mut self.nearest,
+        );
+        let min_travel = if self.config.mode == Mode::Vigil {
+            cc.min_travel * w
+        } else {
+            0.0
+        };
+        let t_class = cc.t_class;
+        self.next_potentials.clear();
+        // Matched potential targets persist; unmatched ones were transient and are dropped.
+        for (i, p) in self.potentials.drain(..).enumerate() {
+            let j = self.matches[i];
+            if j != u32::MAX {
+                let j = j as usize;
+                let mut p = p;
+                p.extend(self.regions[j], self.features[j], self.classes[j]);
+                self.claims[j] = 1;
+                self.next_potentials.push(p);
+            }
+        }
+        // Unmatched free regions are new potential targets.
+        for j in 0..self.regions.len() {
+            if self.claims[j] == 0 {
+                self.next_potentials.push(Potential::new(
+                    self.regions[j],
+                    self.features[j],
+                    self.classes[j],
+                    seq,
+                ));
+            }
+        }
+        std::mem::swap(&mut self.potentials, &mut self.next_potentials);
+        // Potential targets that have persisted for t_class are classified by their
+        // histogram's peak; `other` (clutter) stays a potential target, never reported.
+        let mut k = 0;
+        while k < self.potentials.len() {
+            let p = &self.potentials[k];
+            let (class, share) = histogram_peak(&p.hist);
+            if p.age >= t_class && class != TargetClass::Other && p.travel >= min_travel {
+                let p = self.potentials.swap_remove(k);
+                self.promote(p, class, share, seq);
+            } else {
+                k += 1;
+            }
+        }
+    }
+
+    fn promote(&mut self, p: Potential, class: TargetClass, _share: f32, seq: u64) {
+        let id = self.next_id;
+        self.next_id += 1;
+        let crop = self.config.tracking.motion_crop && self.config.mode == Mode::Paper;
+        let t = Track::new(
+            id,
+            class,
+            &p,
+            self.planes(),
+            &self.config.tracking,
+            crop,
+            seq,
+        );
+        let target = snapshot(&mut self.spare_targets, &t);
+        self.output.events.push(Event {
+            kind: EventKind::TargetNew,
+            frame_seq: seq,
+            target: Some(target),
+        });
+        self.tracks.push(t);
+    }
+
+    /// The background must not learn tracked targets (vigil mode): paint their boxes into
+    /// the frozen mask for the next frame.
+    fn paint_frozen(&mut self) {
+        let b = &mut self.buf;
+        for &(x0, y0, x1, y1) in &b.frozen_rects {
+            for y in y0..y1 {
+                b.frozen[y * b.width + x0..y * b.width + x1].fill(0);
+            }
+        }
+        b.frozen_rects.clear();
+        let bc = &self.config.background;
+        if self.config.mode != Mode::Vigil || !bc.freeze_tracked {
+            return;
+        }
+        for t in &self.tracks {
+            if bc.max_freeze_frames > 0 && t.still_frames > bc.max_freeze_frames {
+                continue;
+            }
+            let Some((x0, y0, x1, y1)) = t.pixel_box(b.width, b.height, 2) else {
+                continue;
+            };
+            for y in y0..y1 {
+                b.frozen[y * b.width + x0..y * b.width + x1].fill(1);
+            }
+            b.frozen_rects.push((x0, y0, x1, y1));
+        }
+    }
+
+    fn rotate(&mut self) {
+        let b = &mut self.buf;
+        std::mem::swap(&mut b.prev2, &mut b.prev1);
+        std::mem::swap(&mut b.prev1, &mut b.cur);
+        b.history = (b.history + 1).min(2);
+    }
+
+    fn fill_output(&mut self) {
+        let vigil = self.config.mode == Mode::Vigil;
+        for t in &self.tracks {
+            if t.reportable(vigil) {
+                let target = snapshot(&mut self.spare_targets, t);
+                self.output.targets.push(target);
+            }
+        }
+    }
+
+    /// Live tracks (for tests and tools).
+    pub fn tracks(&self) -> &[Track] {
+        &self.tracks
+    }
+}
+
+/// The track as a reported [`Target`], reusing a spare target's trajectory buffer.
+fn snapshot(spare: &mut Vec<Target>, t: &Track) -> Target {
+    let mut target = spare.pop().unwrap_or_else(|| Target {
+        id: 0,
+        class: TargetClass::Other,
+        confidence: 0.0,
+        bbox: BBox::default(),
+        centroid: Point::default(),
+        velocity: Point::default(),
+        age: 0,
+        first_seq: 0,
+        motion: Motion::Moving,
+        trajectory: Vec::with_capacity(TRAJECTORY_LEN),
+    });
+    t.write_target(&mut target);
+    target
 }
 
 impl Default for Core {

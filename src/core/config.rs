@@ -1,0 +1,433 @@
+//! Every parameter of the core: the `[core]` section of `config/vigil.toml`.
+//!
+//! Sizes that depend on the camera are given as shares of the frame width (gates, travel),
+//! so one config works at 320x240 and at 1920x1080; only `regions.min_area` is in pixels,
+//! because the paper's limit (targets under 5x5 pixels are temporally unstable) is one of
+//! pixels on target, not of scene geometry.
+
+use serde::{Deserialize, Serialize};
+
+/// Which pipeline runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// The paper as written: two-frame differencing, motion regions straight from the
+    /// difference image, no background model.
+    Paper,
+    /// vigil's default: three-frame differencing gating an adaptive background model
+    /// (Collins et al. 2000), so regions cover whole objects and a stopped car stays in
+    /// the motion image; plus motion support and minimum travel rules.
+    #[default]
+    Vigil,
+}
+
+/// `"auto"` in TOML.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Auto {
+    Auto,
+}
+
+/// The differencing threshold T: a fixed number of grey levels, or `"auto"`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Threshold {
+    Fixed(f32),
+    Auto(Auto),
+}
+
+impl Default for Threshold {
+    fn default() -> Self {
+        Threshold::Auto(Auto::Auto)
+    }
+}
+
+/// An ignore zone in pixels (e.g. an on-screen clock): no motion is detected inside it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Rect {
+    pub left: u32,
+    pub top: u32,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Temporal differencing (§2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DifferenceConfig {
+    /// Threshold T on the frame difference, in grey levels, or "auto" for T = k * sigma,
+    /// sigma being the noise of the difference image estimated each frame from its median
+    /// absolute value (sigma = 1.4826 * median |I(n) - I(n-1)|) and smoothed over time.
+    pub threshold: Threshold,
+    /// k in T = k * sigma (auto threshold).
+    pub k: f32,
+    /// Lowest T the auto threshold may choose (grey levels). Compressed video has blocky,
+    /// spatially correlated noise that the median underestimates, so k * sigma alone is too
+    /// low there.
+    pub threshold_floor: f32,
+    /// Weight of each frame's sigma estimate in its running average (0-1; 1 = no smoothing).
+    pub sigma_smoothing: f32,
+    /// Global change guard: when more than this share of the frame changes at once (light
+    /// switch, IR cut filter, auto-exposure), the frame makes no motion regions, tracks hold
+    /// their state and a lighting.change event is sent (0-1; 1 disables the guard).
+    pub global_change_share: f32,
+}
+
+impl Default for DifferenceConfig {
+    fn default() -> Self {
+        DifferenceConfig {
+            threshold: Threshold::default(),
+            k: 3.0,
+            threshold_floor: 8.0,
+            sigma_smoothing: 0.1,
+            global_change_share: 0.35,
+        }
+    }
+}
+
+/// The adaptive background model (vigil mode only; Collins et al. 2000).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BackgroundConfig {
+    /// Learning rate of the background, per frame (0-1). Pixels that three-frame
+    /// differencing marks as moving are not learnt.
+    pub learning_rate: f32,
+    /// k in T_b = k * sensor sigma, the threshold on |I(n) - B(n)|.
+    pub k: f32,
+    /// Lowest background threshold T_b (grey levels).
+    pub threshold_floor: f32,
+    /// Do not learn the background inside the boxes of tracked targets, so a target that
+    /// stops (a parked car) stays in the motion image instead of fading into the background.
+    pub freeze_tracked: bool,
+    /// A tracked target that stands still longer than this (frames) is learnt into the
+    /// background after all (0 = never).
+    pub max_freeze_frames: u32,
+    /// Remove a global brightness offset (the median of I - B) before thresholding, so a
+    /// slow illumination change is not motion.
+    pub compensate_offset: bool,
+}
+
+impl Default for BackgroundConfig {
+    fn default() -> Self {
+        BackgroundConfig {
+            learning_rate: 0.04,
+            k: 4.0,
+            threshold_floor: 10.0,
+            freeze_tracked: true,
+            max_freeze_frames: 900,
+            compensate_offset: true,
+        }
+    }
+}
+
+/// Motion regions (§2): clean-up, connected components, area filter, ignore zones.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RegionsConfig {
+    /// 3x3 openings (erode then dilate) on the motion image: removes isolated noise pixels.
+    pub open_iterations: u32,
+    /// 3x3 closings (dilate then erode) after the openings: fills small gaps in a target.
+    pub close_iterations: u32,
+    /// Regions with fewer pixels are noise (the paper: under 5x5 pixels targets are
+    /// temporally unstable).
+    pub min_area: u32,
+    /// Ignore zones in pixels, e.g. `[{ left = 0, top = 0, width = 320, height = 24 }]`
+    /// for an on-screen clock. A PGM mask can be set as well (the daemon's `mask_file`).
+    pub ignore: Vec<Rect>,
+}
+
+impl Default for RegionsConfig {
+    fn default() -> Self {
+        RegionsConfig {
+            open_iterations: 1,
+            close_iterations: 2,
+            min_area: 25,
+            ignore: Vec::new(),
+        }
+    }
+}
+
+/// Classification with temporal consistency (§3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ClassifyConfig {
+    /// t_class: frames a potential target must persist before its class histogram's peak
+    /// classifies it.
+    pub t_class: u32,
+    /// Mutual proximity gate: a previous potential target and a current motion region match
+    /// only when their centroids are closer than this share of the frame width (or than
+    /// half the region's bounding-box diagonal, if larger).
+    pub gate: f32,
+    /// Minimum distance a potential target's centroid must travel, as a share of the frame
+    /// width, before it is classified: swaying foliage persists but does not go anywhere
+    /// (vigil mode only; 0 disables).
+    pub min_travel: f32,
+}
+
+impl Default for ClassifyConfig {
+    fn default() -> Self {
+        ClassifyConfig {
+            t_class: 6,
+            gate: 0.08,
+            min_travel: 0.02,
+        }
+    }
+}
+
+/// Motion-guided template tracking (§4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrackingConfig {
+    /// alpha of the IIR template update R(n) = alpha*I(n) + (1-alpha)*R(n-1), applied where
+    /// the motion image is set (0-1).
+    pub alpha: f32,
+    /// A match is good when its normalised cross-correlation reaches this (-1 to 1).
+    pub ncc_min: f32,
+    /// Search window around each candidate position, in template samples (+-).
+    pub search_radius: u32,
+    /// Candidate motion regions are those whose centroid lies within this many box
+    /// diagonals of the target's predicted centre.
+    pub candidate_gate: f32,
+    /// A target without a good match for this many frames is lost.
+    pub lost_after: u32,
+    /// A target whose box has had no motion support (a motion region matched, or motion
+    /// pixels inside its box) for this many frames is lost, so R(0) on static background
+    /// cannot keep a track alive forever (vigil mode only; 0 disables).
+    pub motion_support_frames: u32,
+    /// Motion cropping (§4.0.1): drop the trailing strip the target has just uncovered from
+    /// the template and the reported box, using the velocity from the centroid change.
+    pub motion_crop: bool,
+    /// Templates are sampled to at most this many samples on their longer side (cost of
+    /// one correlation is bounded whatever the target's size).
+    pub template_max_side: u32,
+    /// Below this speed (px/frame) a target counts as standing still.
+    pub stop_speed: f32,
+    /// Frames below `stop_speed` before a target.stopped event.
+    pub stop_frames: u32,
+}
+
+impl Default for TrackingConfig {
+    fn default() -> Self {
+        TrackingConfig {
+            alpha: 0.25,
+            ncc_min: 0.5,
+            search_radius: 2,
+            candidate_gate: 1.0,
+            lost_after: 8,
+            motion_support_frames: 20,
+            motion_crop: true,
+            template_max_side: 24,
+            stop_speed: 0.3,
+            stop_frames: 10,
+        }
+    }
+}
+
+/// Every parameter of the core, as the `[core]` section of `config/vigil.toml`.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CoreConfig {
+    /// "vigil" (default: three-frame differencing with a background model) or "paper"
+    /// (the 1998 method as written).
+    pub mode: Mode,
+    /// Temporal differencing (§2).
+    pub difference: DifferenceConfig,
+    /// Adaptive background (vigil mode).
+    pub background: BackgroundConfig,
+    /// Motion regions (§2).
+    pub regions: RegionsConfig,
+    /// Classification with temporal consistency (§3).
+    pub classify: ClassifyConfig,
+    /// Template tracking (§4).
+    pub tracking: TrackingConfig,
+}
+
+impl CoreConfig {
+    /// The paper's method as written: two-frame differencing, no background model, no
+    /// motion-support or travel rules.
+    pub fn paper() -> Self {
+        CoreConfig {
+            mode: Mode::Paper,
+            classify: ClassifyConfig {
+                min_travel: 0.0,
+                ..ClassifyConfig::default()
+            },
+            tracking: TrackingConfig {
+                motion_support_frames: 0,
+                ..TrackingConfig::default()
+            },
+            ..CoreConfig::default()
+        }
+    }
+
+    /// Every invalid value, each as `key.path: what is wrong` (paths relative to `[core]`).
+    pub fn validate(&self) -> Vec<String> {
+        let mut errs = Vec::new();
+        let mut check = |ok: bool, key: &str, what: &str| {
+            if !ok {
+                errs.push(format!("{key}: {what}"));
+            }
+        };
+        let unit = |v: f32| (0.0..=1.0).contains(&v);
+        let d = &self.difference;
+        if let Threshold::Fixed(t) = d.threshold {
+            check(
+                t.is_finite() && t > 0.0 && t < 256.0,
+                "difference.threshold",
+                "must be \"auto\" or a number of grey levels above 0 and below 256",
+            );
+        }
+        check(
+            d.k.is_finite() && d.k > 0.0,
+            "difference.k",
+            "must be above 0",
+        );
+        check(
+            d.threshold_floor.is_finite() && (0.0..256.0).contains(&d.threshold_floor),
+            "difference.threshold_floor",
+            "must be 0 to 255",
+        );
+        check(
+            unit(d.sigma_smoothing) && d.sigma_smoothing > 0.0,
+            "difference.sigma_smoothing",
+            "must be above 0 and at most 1",
+        );
+        check(
+            unit(d.global_change_share) && d.global_change_share > 0.0,
+            "difference.global_change_share",
+            "must be above 0 and at most 1",
+        );
+        let b = &self.background;
+        check(
+            unit(b.learning_rate) && b.learning_rate > 0.0,
+            "background.learning_rate",
+            "must be above 0 and at most 1",
+        );
+        check(
+            b.k.is_finite() && b.k > 0.0,
+            "background.k",
+            "must be above 0",
+        );
+        check(
+            b.threshold_floor.is_finite() && (0.0..256.0).contains(&b.threshold_floor),
+            "background.threshold_floor",
+            "must be 0 to 255",
+        );
+        let r = &self.regions;
+        check(
+            r.open_iterations <= 8,
+            "regions.open_iterations",
+            "must be 0 to 8",
+        );
+        check(
+            r.close_iterations <= 8,
+            "regions.close_iterations",
+            "must be 0 to 8",
+        );
+        check(
+            r.min_area >= 1,
+            "regions.min_area",
+            "must be at least 1 pixel",
+        );
+        for (i, z) in r.ignore.iter().enumerate() {
+            check(
+                z.width > 0 && z.height > 0,
+                &format!("regions.ignore[{i}]"),
+                "width and height must be above 0",
+            );
+        }
+        let c = &self.classify;
+        check(
+            c.t_class >= 1,
+            "classify.t_class",
+            "must be at least 1 frame",
+        );
+        check(
+            c.gate.is_finite() && c.gate > 0.0 && c.gate <= 1.0,
+            "classify.gate",
+            "must be above 0 and at most 1 (share of the frame width)",
+        );
+        check(
+            c.min_travel.is_finite() && unit(c.min_travel),
+            "classify.min_travel",
+            "must be 0 to 1 (share of the frame width)",
+        );
+        let t = &self.tracking;
+        check(
+            unit(t.alpha) && t.alpha > 0.0,
+            "tracking.alpha",
+            "must be above 0 and at most 1",
+        );
+        check(
+            t.ncc_min.is_finite() && (-1.0..=1.0).contains(&t.ncc_min),
+            "tracking.ncc_min",
+            "must be -1 to 1",
+        );
+        check(
+            t.search_radius <= 16,
+            "tracking.search_radius",
+            "must be 0 to 16",
+        );
+        check(
+            t.candidate_gate.is_finite() && t.candidate_gate > 0.0,
+            "tracking.candidate_gate",
+            "must be above 0",
+        );
+        check(
+            t.lost_after >= 1,
+            "tracking.lost_after",
+            "must be at least 1 frame",
+        );
+        check(
+            (4..=128).contains(&t.template_max_side),
+            "tracking.template_max_side",
+            "must be 4 to 128",
+        );
+        check(
+            t.stop_speed.is_finite() && t.stop_speed >= 0.0,
+            "tracking.stop_speed",
+            "must be at least 0",
+        );
+        errs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        assert!(CoreConfig::default().validate().is_empty());
+        assert!(CoreConfig::paper().validate().is_empty());
+    }
+
+    #[test]
+    fn threshold_reads_auto_or_number() {
+        let c: CoreConfig = toml::from_str("[difference]\nthreshold = 12.5\n").unwrap();
+        assert_eq!(c.difference.threshold, Threshold::Fixed(12.5));
+        let c: CoreConfig = toml::from_str("[difference]\nthreshold = \"auto\"\n").unwrap();
+        assert_eq!(c.difference.threshold, Threshold::default());
+        assert!(toml::from_str::<CoreConfig>("[difference]\nthreshold = \"x\"\n").is_err());
+    }
+
+    #[test]
+    fn unknown_key_is_an_error() {
+        let err = toml::from_str::<CoreConfig>("[tracking]\nalfa = 0.2\n").unwrap_err();
+        assert!(err.to_string().contains("alfa"), "{err}");
+    }
+
+    #[test]
+    fn validate_names_every_bad_key() {
+        let mut c = CoreConfig::default();
+        c.difference.k = -1.0;
+        c.tracking.alpha = 2.0;
+        c.regions.ignore.push(Rect::default());
+        let errs = c.validate();
+        assert_eq!(errs.len(), 3, "{errs:?}");
+        assert!(errs[0].starts_with("difference.k: "));
+        assert!(errs[1].starts_with("regions.ignore[0]: "));
+        assert!(errs[2].starts_with("tracking.alpha: "));
+    }
+}

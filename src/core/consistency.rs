@@ -1,0 +1,148 @@
+//! Temporal consistency (§3.1, §3.3): the list of potential targets, matched frame to frame
+//! to motion regions by the mutual proximity rule, each with a class histogram of ID(x).
+
+use super::classifier::Features;
+use super::regions::Region;
+use super::types::TargetClass;
+
+/// Histogram slot of a class.
+pub fn class_slot(c: TargetClass) -> usize {
+    match c {
+        TargetClass::Human => 0,
+        TargetClass::Vehicle => 1,
+        TargetClass::Other => 2,
+    }
+}
+
+const SLOT_CLASS: [TargetClass; 3] = [TargetClass::Human, TargetClass::Vehicle, TargetClass::Other];
+
+/// The histogram's peak and its share of all votes. Ties go to the earlier slot.
+pub fn histogram_peak(hist: &[u32; 3]) -> (TargetClass, f32) {
+    let total: u32 = hist.iter().sum();
+    let mut best = 0;
+    for i in 1..3 {
+        if hist[i] > hist[best] {
+            best = i;
+        }
+    }
+    let share = if total == 0 {
+        0.0
+    } else {
+        hist[best] as f32 / total as f32
+    };
+    (SLOT_CLASS[best], share)
+}
+
+/// A potential target P_n(i): a motion region that has persisted, and its class votes.
+#[derive(Debug, Clone)]
+pub struct Potential {
+    pub region: Region,
+    pub features: Features,
+    pub hist: [u32; 3],
+    /// Frames the target has been seen on (1 on its first).
+    pub age: u32,
+    pub first_seq: u64,
+    pub start: (f32, f32),
+    /// Largest distance of the centroid from where it was first seen (px).
+    pub travel: f32,
+    /// Centroid change on the last frame (px/frame).
+    pub velocity: (f32, f32),
+}
+
+impl Potential {
+    pub fn new(region: Region, features: Features, class: TargetClass, seq: u64) -> Self {
+        let mut hist = [0; 3];
+        hist[class_slot(class)] = 1;
+        Potential {
+            region,
+            features,
+            hist,
+            age: 1,
+            first_seq: seq,
+            start: (region.cx, region.cy),
+            travel: 0.0,
+            velocity: (0.0, 0.0),
+        }
+    }
+
+    /// The potential target persisted into `region`.
+    pub fn extend(&mut self, region: Region, features: Features, class: TargetClass) {
+        self.velocity = (region.cx - self.region.cx, region.cy - self.region.cy);
+        self.region = region;
+        self.features = features;
+        self.hist[class_slot(class)] += 1;
+        self.age += 1;
+        let d = ((region.cx - self.start.0).powi(2) + (region.cy - self.start.1).powi(2)).sqrt();
+        self.travel = self.travel.max(d);
+    }
+}
+
+/// The mutual proximity rule: previous point `i` and current point `j` match when each is
+/// the other's nearest and they are closer than `gate[j]`. `matches[i]` is the index of
+/// `i`'s current match or `u32::MAX`; `nearest` is scratch.
+pub fn mutual_proximity(
+    prev: impl Fn(usize) -> (f32, f32),
+    n_prev: usize,
+    cur: impl Fn(usize) -> (f32, f32),
+    gate: impl Fn(usize) -> f32,
+    n_cur: usize,
+    matches: &mut Vec<u32>,
+    nearest: &mut Vec<u32>,
+) {
+    const NONE: u32 = u32::MAX;
+    let d2 = |a: (f32, f32), b: (f32, f32)| (a.0 - b.0).powi(2) + (a.1 - b.1).powi(2);
+    matches.clear();
+    matches.resize(n_prev, NONE);
+    nearest.clear();
+    nearest.resize(n_cur, NONE);
+    for j in 0..n_cur {
+        let (c, g) = (cur(j), gate(j));
+        let mut best = g * g;
+        for i in 0..n_prev {
+            let d = d2(prev(i), c);
+            if d < best {
+                best = d;
+                nearest[j] = i as u32;
+            }
+        }
+    }
+    for i in 0..n_prev {
+        let p = prev(i);
+        let mut best = (f32::INFINITY, NONE);
+        for j in 0..n_cur {
+            let d = d2(p, cur(j));
+            if d < best.0 {
+                best = (d, j as u32);
+            }
+        }
+        if best.1 != NONE && nearest[best.1 as usize] == i as u32 {
+            matches[i] = best.1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn peak_and_share() {
+        assert_eq!(histogram_peak(&[1, 3, 0]), (TargetClass::Vehicle, 0.75));
+        assert_eq!(histogram_peak(&[0, 0, 2]).0, TargetClass::Other);
+        assert_eq!(histogram_peak(&[2, 2, 0]).0, TargetClass::Human);
+    }
+
+    #[test]
+    fn mutual_proximity_rule() {
+        // prev 0 at 0, prev 1 at 10; cur 0 at 1, cur 1 at 4, cur 2 at 50.
+        let prev = [(0.0, 0.0), (10.0, 0.0)];
+        let cur = [(1.0, 0.0), (4.0, 0.0), (50.0, 0.0)];
+        let (mut m, mut n) = (Vec::new(), Vec::new());
+        mutual_proximity(|i| prev[i], 2, |j| cur[j], |_| 20.0, 3, &mut m, &mut n);
+        // prev 0 and cur 0 are each other's nearest; prev 1's nearest is cur 1 (6 away),
+        // but cur 1's nearest is prev 0 (4 away): not mutual. cur 2 is beyond the gate.
+        assert_eq!(m, vec![0, u32::MAX]);
+        mutual_proximity(|i| prev[i], 2, |j| cur[j], |_| 0.5, 3, &mut m, &mut n);
+        assert_eq!(m, vec![u32::MAX, u32::MAX]);
+    }
+}

@@ -1,0 +1,269 @@
+//! Temporal differencing (§2) and, for vigil mode, the adaptive background model of
+//! Collins et al. (2000).
+//!
+//! Images are packed 8-bit planes of `width * height` pixels; motion images hold 0 or 1.
+//! The per-pixel loops are written so the compiler vectorises them (no branches, no
+//! indexing that defeats bounds-check elimination).
+
+/// Histogram of |I(n) - I(n-1)| over every `row_step`-th row.
+pub fn diff_histogram(
+    cur: &[u8],
+    prev: &[u8],
+    width: usize,
+    row_step: usize,
+    hist: &mut [u32; 256],
+) {
+    hist.fill(0);
+    for (c, p) in cur
+        .chunks_exact(width)
+        .zip(prev.chunks_exact(width))
+        .step_by(row_step.max(1))
+    {
+        for (&a, &b) in c.iter().zip(p) {
+            hist[usize::from(a.abs_diff(b))] += 1;
+        }
+    }
+}
+
+/// The median of a histogram of non-negative integers, interpolated inside its bin (bin
+/// `v` taken to cover `[v - 0.5, v + 0.5)`, bin 0 `[0, 0.5)`), so small noise levels are not
+/// rounded to 0 or 1.
+pub fn histogram_median(hist: &[u32]) -> f32 {
+    let total: u64 = hist.iter().map(|&c| u64::from(c)).sum();
+    if total == 0 {
+        return 0.0;
+    }
+    let half = total as f64 / 2.0;
+    let mut below = 0.0f64;
+    for (v, &c) in hist.iter().enumerate() {
+        let c = f64::from(c);
+        if below + c >= half && c > 0.0 {
+            let (lo, width) = if v == 0 {
+                (0.0, 0.5)
+            } else {
+                (v as f64 - 0.5, 1.0)
+            };
+            return (lo + width * (half - below) / c) as f32;
+        }
+        below += c;
+    }
+    (hist.len() - 1) as f32
+}
+
+/// Robust sigma of the difference image from the median of its absolute value: for
+/// zero-mean Gaussian noise, median |x| = 0.6745 sigma.
+pub fn sigma_from_histogram(hist: &[u32; 256]) -> f32 {
+    1.4826 * histogram_median(hist)
+}
+
+/// Share of the histogram's pixels at or above `t`.
+pub fn share_at_or_above(hist: &[u32; 256], t: f32) -> f32 {
+    let total: u64 = hist.iter().map(|&c| u64::from(c)).sum();
+    if total == 0 {
+        return 0.0;
+    }
+    let first = (t.ceil().max(0.0) as usize).min(256);
+    let above: u64 = hist[first..].iter().map(|&c| u64::from(c)).sum();
+    above as f32 / total as f32
+}
+
+/// The smallest integer difference that counts as motion for threshold `t` (Δ >= T).
+pub fn threshold_level(t: f32) -> u8 {
+    t.ceil().clamp(1.0, 255.0) as u8
+}
+
+/// Two-frame differencing (the paper): `motion = |cur - prev| >= level`.
+pub fn two_frame(cur: &[u8], prev: &[u8], level: u8, motion: &mut [u8]) {
+    for ((m, &a), &b) in motion.iter_mut().zip(cur).zip(prev) {
+        *m = u8::from(a.abs_diff(b) >= level);
+    }
+}
+
+/// Fixed-point scale of the background (8.8).
+pub const BG_ONE: i32 = 256;
+
+/// The background at full precision: grey level * 256.
+pub fn init_background(frame: &[u8], bg: &mut [u16]) {
+    for (b, &c) in bg.iter_mut().zip(frame) {
+        *b = u16::from(c) << 8;
+    }
+}
+
+/// Median of `I - B` (grey levels, -255 to 255) over every `row_step`-th row: the global
+/// brightness offset of the frame against the background.
+pub fn background_offset(
+    cur: &[u8],
+    bg: &[u16],
+    width: usize,
+    row_step: usize,
+    hist: &mut [u32; 512],
+) -> f32 {
+    hist.fill(0);
+    for (c, b) in cur
+        .chunks_exact(width)
+        .zip(bg.chunks_exact(width))
+        .step_by(row_step.max(1))
+    {
+        for (&a, &bb) in c.iter().zip(b) {
+            let d = i32::from(a) - ((i32::from(bb) + 128) >> 8);
+            hist[(d + 256) as usize] += 1;
+        }
+    }
+    histogram_signed_median(hist)
+}
+
+fn histogram_signed_median(hist: &[u32; 512]) -> f32 {
+    let total: u64 = hist.iter().map(|&c| u64::from(c)).sum();
+    let half = total / 2;
+    let mut below = 0u64;
+    for (v, &c) in hist.iter().enumerate() {
+        below += u64::from(c);
+        if below > half {
+            return v as f32 - 256.0;
+        }
+    }
+    0.0
+}
+
+/// Parameters of one background step, in fixed point.
+#[derive(Debug, Clone, Copy)]
+pub struct BackgroundStep {
+    /// Three-frame differencing level (Δ >= level in both differences = moving).
+    pub level: u8,
+    /// Background difference threshold * 256.
+    pub fg_level: i32,
+    /// Global offset * 256, subtracted from I - B.
+    pub offset: i32,
+    /// Learning rate * 4096.
+    pub rate: i32,
+}
+
+/// One frame of vigil's detector (Collins et al. 2000): a pixel is *moving* when it differs
+/// from both of the two previous frames (three-frame differencing: only the object's
+/// current position, not where it has just been); the motion image is the background
+/// difference `|I - B - offset| >= T_b`, which recovers the whole object; the background
+/// learns `B += rate (I - B)` at pixels neither moving nor `frozen` (inside tracked boxes).
+#[allow(clippy::too_many_arguments)]
+pub fn three_frame_background(
+    cur: &[u8],
+    prev1: &[u8],
+    prev2: &[u8],
+    frozen: &[u8],
+    bg: &mut [u16],
+    motion: &mut [u8],
+    step: BackgroundStep,
+) {
+    let n = cur.len();
+    let (prev1, prev2, frozen, bg, motion) = (
+        &prev1[..n],
+        &prev2[..n],
+        &frozen[..n],
+        &mut bg[..n],
+        &mut motion[..n],
+    );
+    for i in 0..n {
+        let c = cur[i];
+        let moving = (c.abs_diff(prev1[i]) >= step.level) & (c.abs_diff(prev2[i]) >= step.level);
+        let b = i32::from(bg[i]);
+        let d = (i32::from(c) << 8) - b;
+        motion[i] = u8::from((d - step.offset).abs() >= step.fg_level);
+        let learn = i32::from(!moving & (frozen[i] == 0));
+        bg[i] = (b + ((d * step.rate) >> 12) * learn) as u16;
+    }
+}
+
+/// The background learns the whole frame at once (after a global change such as a light
+/// switch the old background is useless).
+pub fn reset_background(frame: &[u8], bg: &mut [u16]) {
+    init_background(frame, bg);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn two_frame_marks_changed_pixels() {
+        let prev = [10u8, 10, 10, 10];
+        let cur = [10u8, 20, 5, 200];
+        let mut m = [9u8; 4];
+        two_frame(&cur, &prev, 6, &mut m);
+        assert_eq!(m, [0, 1, 0, 1]);
+        two_frame(&cur, &prev, 5, &mut m);
+        assert_eq!(m, [0, 1, 1, 1]);
+    }
+
+    #[test]
+    fn median_and_sigma() {
+        let mut h = [0u32; 256];
+        h[0] = 10;
+        h[1] = 10;
+        h[2] = 10;
+        // Half is 15, reached halfway through bin 1.
+        assert!((histogram_median(&h) - 1.0).abs() < 1e-6);
+        assert!((sigma_from_histogram(&h) - 1.4826).abs() < 1e-4);
+        assert_eq!(histogram_median(&[0u32; 256]), 0.0);
+        assert!((share_at_or_above(&h, 1.5) - 1.0 / 3.0).abs() < 1e-6);
+        assert!((share_at_or_above(&h, 1.0) - 2.0 / 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn sigma_of_gaussian_noise_is_recovered() {
+        // Deterministic pseudo-Gaussian noise (sum of uniforms) with sigma 4 per frame: the
+        // difference of two frames has sigma 4 * sqrt(2).
+        let mut state = 12345u64;
+        let mut noise = || {
+            let mut s = 0.0;
+            for _ in 0..12 {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                s += (state >> 11) as f64 / (1u64 << 53) as f64;
+            }
+            (s - 6.0) * 4.0
+        };
+        let n = 100 * 100;
+        let a: Vec<u8> = (0..n).map(|_| (128.0 + noise()).round() as u8).collect();
+        let b: Vec<u8> = (0..n).map(|_| (128.0 + noise()).round() as u8).collect();
+        let mut h = [0u32; 256];
+        diff_histogram(&a, &b, 100, 1, &mut h);
+        let sigma = sigma_from_histogram(&h);
+        let expected = 4.0 * 2f32.sqrt();
+        assert!(
+            (sigma - expected).abs() < 0.3,
+            "sigma {sigma}, expected {expected}"
+        );
+    }
+
+    #[test]
+    fn background_keeps_moving_and_frozen_pixels() {
+        // Pixel 0 static, 1 moving (differs from both previous frames), 2 frozen, 3 static
+        // but far from the background.
+        let cur = [100u8, 200, 100, 180];
+        let p1 = [100u8, 100, 100, 180];
+        let p2 = [100u8, 50, 100, 180];
+        let frozen = [0u8, 0, 1, 0];
+        let mut bg = [90u16 << 8, 100 << 8, 90 << 8, 100 << 8];
+        let mut m = [0u8; 4];
+        let step = BackgroundStep {
+            level: 10,
+            fg_level: 20 << 8,
+            offset: 0,
+            rate: 2048,
+        };
+        three_frame_background(&cur, &p1, &p2, &frozen, &mut bg, &mut m, step);
+        assert_eq!(m, [0, 1, 0, 1]);
+        assert_eq!(bg[0], 95 << 8, "learns half way");
+        assert_eq!(bg[1], 100 << 8, "moving pixel not learnt");
+        assert_eq!(bg[2], 90 << 8, "frozen pixel not learnt");
+        assert_eq!(bg[3], 140 << 8);
+    }
+
+    #[test]
+    fn offset_is_the_median_difference() {
+        let cur = [110u8, 112, 109, 250, 111];
+        let bg: Vec<u16> = [100u16; 5].iter().map(|v| v << 8).collect();
+        let mut h = [0u32; 512];
+        assert_eq!(background_offset(&cur, &bg, 5, 1, &mut h), 11.0);
+    }
+}

@@ -1,0 +1,321 @@
+//! Motion regions (§2): 8-connected components of the motion image, found as runs of set
+//! pixels joined across rows with union-find, with area, bounding box, centroid and
+//! perimeter gathered on the way.
+//!
+//! Perimeter is the crack length: the number of pixel edges between the region and
+//! everything else (holes included). A run of length L contributes 2 + 2L edges, less 2 for
+//! every pixel it shares (4-adjacent) with a run in the row above. An isolated pixel has
+//! perimeter 4, a k x k square 4k (dispersedness 16).
+
+/// A motion region R_n(i).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Region {
+    /// Bounding box, `x1` and `y1` exclusive.
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+    pub area: u32,
+    pub perimeter: u32,
+    pub cx: f32,
+    pub cy: f32,
+}
+
+impl Region {
+    pub fn width(&self) -> u32 {
+        self.x1 - self.x0
+    }
+
+    pub fn height(&self) -> u32 {
+        self.y1 - self.y0
+    }
+
+    /// Perimeter^2 / area (§3.2).
+    pub fn dispersedness(&self) -> f32 {
+        (self.perimeter as f32).powi(2) / self.area.max(1) as f32
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    y: u32,
+    x0: u32,
+    x1: u32,
+    /// 2 + 2L less 2 per pixel shared with the row above.
+    edges: i32,
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Acc {
+    x0: u32,
+    y0: u32,
+    x1: u32,
+    y1: u32,
+    area: u64,
+    sum_x2: u64,
+    sum_y: u64,
+    edges: i64,
+}
+
+/// Reusable buffers for labelling (no allocation once they have grown).
+#[derive(Debug, Default)]
+pub struct Labeller {
+    runs: Vec<Run>,
+    parent: Vec<u32>,
+    acc: Vec<Acc>,
+    /// Accumulator index of each root run.
+    slot: Vec<u32>,
+}
+
+fn find(parent: &mut [u32], mut i: u32) -> u32 {
+    while parent[i as usize] != i {
+        let p = parent[i as usize];
+        parent[i as usize] = parent[p as usize];
+        i = p;
+    }
+    i
+}
+
+fn union(parent: &mut [u32], a: u32, b: u32) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    if ra != rb {
+        let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+        parent[hi as usize] = lo;
+    }
+}
+
+/// Index of the first non-zero byte at or after `x`, or `row.len()`.
+fn next_set(row: &[u8], mut x: usize) -> usize {
+    while x < row.len() && x % 8 != 0 {
+        if row[x] != 0 {
+            return x;
+        }
+        x += 1;
+    }
+    while x + 8 <= row.len() {
+        let word = u64::from_ne_bytes(row[x..x + 8].try_into().unwrap_or([0; 8]));
+        if word != 0 {
+            break;
+        }
+        x += 8;
+    }
+    while x < row.len() && row[x] == 0 {
+        x += 1;
+    }
+    x
+}
+
+/// Index of the first zero byte at or after `x`, or `row.len()`.
+fn next_clear(row: &[u8], mut x: usize) -> usize {
+    while x < row.len() && row[x] != 0 {
+        x += 1;
+    }
+    x
+}
+
+impl Labeller {
+    /// The 8-connected components of `img` (`width` wide, 0 = clear) with at least
+    /// `min_area` pixels, into `out` (cleared first), in raster order of their first pixel.
+    pub fn label(&mut self, img: &[u8], width: usize, min_area: u32, out: &mut Vec<Region>) {
+        out.clear();
+        self.runs.clear();
+        self.parent.clear();
+        let mut prev_start = 0usize;
+        let mut prev_end = 0usize;
+        for (y, row) in img.chunks_exact(width).enumerate() {
+            let row_start = self.runs.len();
+            let mut x = next_set(row, 0);
+            let mut p = prev_start;
+            while x < row.len() {
+                let end = next_clear(row, x);
+                let me = self.runs.len() as u32;
+                self.parent.push(me);
+                let mut edges = 2 + 2 * (end - x) as i32;
+                // Runs of the row above touching this one (8-connected: overlapping or
+                // diagonal). Both run lists are sorted, so the scan resumes where it left.
+                while p < prev_end && (self.runs[p].x1 as usize) < x {
+                    p += 1;
+                }
+                let mut q = p;
+                while q < prev_end && (self.runs[q].x0 as usize) <= end {
+                    let r = self.runs[q];
+                    let shared =
+                        (end.min(r.x1 as usize) as i64 - x.max(r.x0 as usize) as i64).max(0);
+                    edges -= 2 * shared as i32;
+                    union(&mut self.parent, me, q as u32);
+                    q += 1;
+                }
+                self.runs.push(Run {
+                    y: y as u32,
+                    x0: x as u32,
+                    x1: end as u32,
+                    edges,
+                });
+                x = next_set(row, end);
+            }
+            prev_start = row_start;
+            prev_end = self.runs.len();
+        }
+        self.gather(min_area, out);
+    }
+
+    fn gather(&mut self, min_area: u32, out: &mut Vec<Region>) {
+        self.acc.clear();
+        self.slot.clear();
+        self.slot.resize(self.runs.len(), 0);
+        for i in 0..self.runs.len() {
+            // A set's root is its lowest run index (unions link the higher root to the
+            // lower), so a root is met before the rest of its set, in raster order.
+            let root = find(&mut self.parent, i as u32) as usize;
+            let r = self.runs[i];
+            if root == i {
+                self.slot[i] = self.acc.len() as u32;
+                self.acc.push(Acc {
+                    x0: r.x0,
+                    y0: r.y,
+                    x1: r.x1,
+                    y1: r.y + 1,
+                    ..Acc::default()
+                });
+            }
+            let a = &mut self.acc[self.slot[root] as usize];
+            let len = u64::from(r.x1 - r.x0);
+            a.x0 = a.x0.min(r.x0);
+            a.x1 = a.x1.max(r.x1);
+            a.y1 = r.y + 1;
+            a.area += len;
+            // Sum of x over the run, doubled to stay integral: (x0 + x1 - 1) * len.
+            a.sum_x2 += (u64::from(r.x0) + u64::from(r.x1) - 1) * len;
+            a.sum_y += u64::from(r.y) * len;
+            a.edges += i64::from(r.edges);
+        }
+        for a in &self.acc {
+            if a.area >= u64::from(min_area) {
+                out.push(Region {
+                    x0: a.x0,
+                    y0: a.y0,
+                    x1: a.x1,
+                    y1: a.y1,
+                    area: a.area as u32,
+                    perimeter: a.edges.max(0) as u32,
+                    cx: (a.sum_x2 as f64 / (2.0 * a.area as f64)) as f32,
+                    cy: (a.sum_y as f64 / a.area as f64) as f32,
+                });
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn regions(img: &[u8], w: usize, min_area: u32) -> Vec<Region> {
+        let mut l = Labeller::default();
+        let mut out = Vec::new();
+        l.label(img, w, min_area, &mut out);
+        out
+    }
+
+    #[test]
+    fn literal_frame_regions() {
+        #[rustfmt::skip]
+        let img = [
+            1, 1, 0, 0, 0, 0,
+            1, 1, 0, 0, 1, 0,
+            0, 0, 1, 0, 1, 0,
+            0, 0, 0, 0, 0, 0,
+            1, 1, 1, 0, 0, 0,
+        ];
+        let r = regions(&img, 6, 1);
+        assert_eq!(r.len(), 3, "{r:?}");
+        // The 2x2 square and the diagonal pixel are 8-connected.
+        assert_eq!(
+            (r[0].x0, r[0].y0, r[0].x1, r[0].y1, r[0].area),
+            (0, 0, 3, 3, 5)
+        );
+        assert_eq!(r[0].perimeter, 8 + 4);
+        assert_eq!((r[1].area, r[1].perimeter), (2, 6));
+        assert!((r[1].cx - 4.0).abs() < 1e-6 && (r[1].cy - 1.5).abs() < 1e-6);
+        assert_eq!((r[2].area, r[2].perimeter, r[2].cx), (3, 8, 1.0));
+        assert_eq!(regions(&img, 6, 3).len(), 2);
+    }
+
+    #[test]
+    fn square_and_ring() {
+        let w = 10;
+        let mut img = vec![0u8; 100];
+        for y in 2..7 {
+            for x in 2..7 {
+                img[y * w + x] = 1;
+            }
+        }
+        let r = regions(&img, w, 1);
+        assert_eq!((r[0].area, r[0].perimeter), (25, 20));
+        assert!((r[0].dispersedness() - 16.0).abs() < 1e-6);
+        img[4 * w + 4] = 0; // a hole adds its 4 edges
+        let r = regions(&img, w, 1);
+        assert_eq!((r[0].area, r[0].perimeter), (24, 24));
+    }
+
+    /// Flood fill with 8-connectivity: the reference.
+    fn naive(img: &[u8], w: usize) -> Vec<(u32, u32, u32, u32, u32, u32)> {
+        let h = img.len() / w;
+        let mut seen = vec![false; img.len()];
+        let mut out = Vec::new();
+        for start in 0..img.len() {
+            if img[start] == 0 || seen[start] {
+                continue;
+            }
+            let mut stack = vec![start];
+            seen[start] = true;
+            let (mut x0, mut y0, mut x1, mut y1, mut area, mut per) =
+                (u32::MAX, u32::MAX, 0, 0, 0, 0);
+            while let Some(i) = stack.pop() {
+                let (x, y) = ((i % w) as i64, (i / w) as i64);
+                x0 = x0.min(x as u32);
+                y0 = y0.min(y as u32);
+                x1 = x1.max(x as u32 + 1);
+                y1 = y1.max(y as u32 + 1);
+                area += 1;
+                for (dx, dy) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                    let (xx, yy) = (x + dx, y + dy);
+                    if xx < 0
+                        || yy < 0
+                        || xx >= w as i64
+                        || yy >= h as i64
+                        || img[yy as usize * w + xx as usize] == 0
+                    {
+                        per += 1;
+                    }
+                }
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        let (xx, yy) = (x + dx, y + dy);
+                        if xx >= 0 && yy >= 0 && xx < w as i64 && yy < h as i64 {
+                            let j = yy as usize * w + xx as usize;
+                            if img[j] != 0 && !seen[j] {
+                                seen[j] = true;
+                                stack.push(j);
+                            }
+                        }
+                    }
+                }
+            }
+            out.push((x0, y0, x1, y1, area, per));
+        }
+        out
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn matches_flood_fill(w in 1usize..20, h in 1usize..20, bits in proptest::collection::vec(proptest::bool::weighted(0.4), 400)) {
+            let img: Vec<u8> = bits[..w * h].iter().map(|&b| u8::from(b)).collect();
+            let mut got: Vec<_> = regions(&img, w, 1).iter().map(|r| (r.x0, r.y0, r.x1, r.y1, r.area, r.perimeter)).collect();
+            let mut want = naive(&img, w);
+            got.sort();
+            want.sort();
+            proptest::prop_assert_eq!(got, want);
+        }
+    }
+}

@@ -1,0 +1,326 @@
+//! Target templates and their matching (§4): a grey template sampled on a grid of at most
+//! `max_side` samples a side, with a weight per sample saying how much it is target rather
+//! than background, matched by weighted normalised cross-correlation.
+//!
+//! The IIR update (§4, "R_n = αM_n + (1−α)R_{n−1}" in the garbled text) is read as a
+//! per-pixel filter gated by the motion image: where M_n is set the template moves towards
+//! the image, R_n = α I_n + (1 − α) R_{n−1}; where it is clear the template keeps its value
+//! (so a target that stops keeps its template: "if the image is stable for some time, the
+//! template also remains stable"). The weight W of a sample follows the same filter on
+//! M_n itself, W_n = W_{n−1} + α M_n (1 − W_{n−1}), and decays only where motion cropping
+//! says the sample is background the target has just uncovered.
+
+/// Weight below which a sample does not take part in matching.
+const MIN_WEIGHT: f32 = 0.05;
+/// Below this weighted variance (grey levels²) a patch has no structure for NCC.
+const MIN_VARIANCE: f32 = 4.0;
+
+/// A template: `cols x rows` samples, `step` image pixels apart, covering a box of
+/// `width x height` pixels whose top-left pixel is sample (0, 0).
+#[derive(Debug, Clone, Default)]
+pub struct Template {
+    pub step: u32,
+    pub cols: u32,
+    pub rows: u32,
+    pub width: u32,
+    pub height: u32,
+    pub values: Vec<f32>,
+    pub weights: Vec<f32>,
+}
+
+/// A greyscale image and its motion image, both packed `width x height`.
+#[derive(Clone, Copy)]
+pub struct Planes<'a> {
+    pub image: &'a [u8],
+    pub motion: &'a [u8],
+    pub width: usize,
+    pub height: usize,
+}
+
+/// The strip of a box that motion cropping removes: `dx` columns on the left (moving right,
+/// `dx > 0`) or the right (`dx < 0`), likewise rows for `dy`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Crop {
+    pub dx: i32,
+    pub dy: i32,
+}
+
+impl Crop {
+    /// The trailing strip for velocity `(vx, vy)` px/frame.
+    pub fn from_velocity(vx: f32, vy: f32) -> Self {
+        Crop {
+            dx: vx.round() as i32,
+            dy: vy.round() as i32,
+        }
+    }
+
+    /// True when pixel `(x, y)` of a `w x h` box is in the trailing strip.
+    fn covers(&self, x: i32, y: i32, w: i32, h: i32) -> bool {
+        (self.dx > 0 && x < self.dx)
+            || (self.dx < 0 && x >= w + self.dx)
+            || (self.dy > 0 && y < self.dy)
+            || (self.dy < 0 && y >= h + self.dy)
+    }
+}
+
+impl Template {
+    /// Trains the template on the `width x height` box at `(left, top)`: values from the
+    /// image, weights from the motion image (1 where set), trailing strip cropped.
+    pub fn train(
+        &mut self,
+        p: Planes,
+        left: i32,
+        top: i32,
+        width: u32,
+        height: u32,
+        max_side: u32,
+        crop: Crop,
+    ) {
+        let width = width.max(1);
+        let height = height.max(1);
+        self.step = width.max(height).div_ceil(max_side.max(1)).max(1);
+        self.cols = width.div_ceil(self.step);
+        self.rows = height.div_ceil(self.step);
+        self.width = width;
+        self.height = height;
+        let n = (self.cols * self.rows) as usize;
+        self.values.clear();
+        self.values.resize(n, 0.0);
+        self.weights.clear();
+        self.weights.resize(n, 0.0);
+        for j in 0..self.rows {
+            for i in 0..self.cols {
+                let (bx, by) = ((i * self.step) as i32, (j * self.step) as i32);
+                let (x, y) = (left + bx, top + by);
+                let k = (j * self.cols + i) as usize;
+                if let Some(idx) = index(p, x, y) {
+                    self.values[k] = f32::from(p.image[idx]);
+                    let m = p.motion[idx] != 0 && !crop.covers(bx, by, width as i32, height as i32);
+                    self.weights[k] = if m { 1.0 } else { 0.0 };
+                }
+            }
+        }
+    }
+
+    /// Sum of weights (how much of the template is target).
+    pub fn support(&self) -> f32 {
+        self.weights.iter().sum()
+    }
+
+    /// Weighted NCC of the template with the image patch whose top-left is `(left, top)`.
+    /// Samples outside the image do not count. Patches without structure (a uniformly
+    /// shaded car) are scored on their mean difference instead, so they still match.
+    pub fn score(&self, p: Planes, left: i32, top: i32) -> f32 {
+        let (mut sw, mut st, mut si, mut stt, mut sii, mut sti) =
+            (0f32, 0f32, 0f32, 0f32, 0f32, 0f32);
+        for j in 0..self.rows {
+            let y = top + (j * self.step) as i32;
+            if y < 0 || y >= p.height as i32 {
+                continue;
+            }
+            let row = &p.image[y as usize * p.width..][..p.width];
+            let trow = &self.values[(j * self.cols) as usize..][..self.cols as usize];
+            let wrow = &self.weights[(j * self.cols) as usize..][..self.cols as usize];
+            for i in 0..self.cols as usize {
+                let w = wrow[i];
+                let x = left + (i as u32 * self.step) as i32;
+                if w < MIN_WEIGHT || x < 0 || x >= p.width as i32 {
+                    continue;
+                }
+                let t = trow[i];
+                let v = f32::from(row[x as usize]);
+                sw += w;
+                st += w * t;
+                si += w * v;
+                stt += w * t * t;
+                sii += w * v * v;
+                sti += w * t * v;
+            }
+        }
+        if sw < 1.0 {
+            return -1.0;
+        }
+        let (mt, mi) = (st / sw, si / sw);
+        let vt = stt / sw - mt * mt;
+        let vi = sii / sw - mi * mi;
+        if vt < MIN_VARIANCE || vi < MIN_VARIANCE {
+            let s = (1.0 - (mt - mi).abs() / 16.0).clamp(-1.0, 1.0);
+            let both_flat = vt < MIN_VARIANCE && vi < MIN_VARIANCE;
+            return if both_flat { s } else { 0.5 * s };
+        }
+        ((sti / sw - mt * mi) / (vt * vi).sqrt()).clamp(-1.0, 1.0)
+    }
+
+    /// The best-scoring top-left within `radius` samples of `(left, top)`: a coarse search
+    /// at half the sample step, then a 1-pixel refinement.
+    pub fn search(&self, p: Planes, left: i32, top: i32, radius: u32) -> (f32, i32, i32) {
+        let coarse = (self.step as i32 / 2).max(1);
+        let reach = radius as i32 * self.step as i32;
+        let mut best = (f32::NEG_INFINITY, left, top);
+        let mut dy = -reach;
+        while dy <= reach {
+            let mut dx = -reach;
+            while dx <= reach {
+                let s = self.score(p, left + dx, top + dy);
+                if s > best.0 {
+                    best = (s, left + dx, top + dy);
+                }
+                dx += coarse;
+            }
+            dy += coarse;
+        }
+        if coarse > 1 {
+            let (_, bx, by) = best;
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if dx == 0 && dy == 0 {
+                        continue;
+                    }
+                    let s = self.score(p, bx + dx, by + dy);
+                    if s > best.0 {
+                        best = (s, bx + dx, by + dy);
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The IIR update at top-left `(left, top)` (see the module text): gated by the motion
+    /// image, with the trailing strip `crop` losing weight.
+    pub fn update(&mut self, p: Planes, left: i32, top: i32, alpha: f32, crop: Crop) {
+        for j in 0..self.rows {
+            for i in 0..self.cols {
+                let (bx, by) = ((i * self.step) as i32, (j * self.step) as i32);
+                let Some(idx) = index(p, left + bx, top + by) else {
+                    continue;
+                };
+                let k = (j * self.cols + i) as usize;
+                if crop.covers(bx, by, self.width as i32, self.height as i32) {
+                    self.weights[k] *= 1.0 - alpha;
+                } else if p.motion[idx] != 0 {
+                    let v = f32::from(p.image[idx]);
+                    self.values[k] += alpha * (v - self.values[k]);
+                    self.weights[k] += alpha * (1.0 - self.weights[k]);
+                }
+            }
+        }
+    }
+}
+
+fn index(p: Planes, x: i32, y: i32) -> Option<usize> {
+    (x >= 0 && y >= 0 && (x as usize) < p.width && (y as usize) < p.height)
+        .then(|| y as usize * p.width + x as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 40x30 image with a textured 8x10 blob at (x, y).
+    fn scene(x: i32, y: i32) -> (Vec<u8>, Vec<u8>) {
+        let (w, h) = (40usize, 30usize);
+        let mut img = vec![100u8; w * h];
+        let mut mot = vec![0u8; w * h];
+        for j in 0..10 {
+            for i in 0..8 {
+                let idx = (y + j) as usize * w + (x + i) as usize;
+                img[idx] = (30 + 17 * ((i * 3 + j * 5) % 7)) as u8;
+                mot[idx] = 1;
+            }
+        }
+        (img, mot)
+    }
+
+    #[test]
+    fn finds_the_moved_blob() {
+        let (img, mot) = scene(10, 8);
+        let p = Planes {
+            image: &img,
+            motion: &mot,
+            width: 40,
+            height: 30,
+        };
+        let mut t = Template::default();
+        t.train(p, 10, 8, 8, 10, 24, Crop::default());
+        assert_eq!((t.step, t.cols, t.rows), (1, 8, 10));
+        assert!((t.score(p, 10, 8) - 1.0).abs() < 1e-4);
+        let (img2, mot2) = scene(12, 9);
+        let p2 = Planes {
+            image: &img2,
+            motion: &mot2,
+            width: 40,
+            height: 30,
+        };
+        let (s, x, y) = t.search(p2, 10, 8, 3);
+        assert_eq!((x, y), (12, 9));
+        assert!(s > 0.99);
+    }
+
+    #[test]
+    fn coarse_template_is_bounded_and_found() {
+        let (img, mot) = scene(10, 8);
+        let p = Planes {
+            image: &img,
+            motion: &mot,
+            width: 40,
+            height: 30,
+        };
+        let mut t = Template::default();
+        t.train(p, 10, 8, 8, 10, 4, Crop::default());
+        assert_eq!((t.step, t.cols, t.rows), (3, 3, 4));
+        let (_, x, y) = t.search(p, 8, 7, 2);
+        assert_eq!((x, y), (10, 8));
+    }
+
+    #[test]
+    fn motion_crop_clears_trailing_strip() {
+        let (img, mot) = scene(10, 8);
+        let p = Planes {
+            image: &img,
+            motion: &mot,
+            width: 40,
+            height: 30,
+        };
+        let mut t = Template::default();
+        t.train(p, 10, 8, 8, 10, 24, Crop { dx: 2, dy: 0 });
+        assert_eq!(
+            t.weights[0], 0.0,
+            "left (trailing) column cropped when moving right"
+        );
+        assert_eq!(t.weights[7], 1.0);
+        assert_eq!(t.support(), 60.0);
+    }
+
+    #[test]
+    fn iir_update_is_gated_by_motion() {
+        let (img, mut mot) = scene(10, 8);
+        let p = Planes {
+            image: &img,
+            motion: &mot,
+            width: 40,
+            height: 30,
+        };
+        let mut t = Template::default();
+        t.train(p, 10, 8, 8, 10, 24, Crop::default());
+        let mut img2 = img.clone();
+        for v in &mut img2 {
+            *v = v.saturating_add(40);
+        }
+        mot[8 * 40 + 10] = 0;
+        let p2 = Planes {
+            image: &img2,
+            motion: &mot,
+            width: 40,
+            height: 30,
+        };
+        let before = t.values[0];
+        let before1 = t.values[1];
+        t.update(p2, 10, 8, 0.25, Crop::default());
+        assert_eq!(t.values[0], before, "no motion: the template holds");
+        assert!(
+            (t.values[1] - (before1 + 10.0)).abs() < 1e-4,
+            "R = a I + (1 - a) R"
+        );
+    }
+}

@@ -1,0 +1,494 @@
+//! A tracked target (§4): its template, box, velocity, class histogram and the rules that
+//! keep or lose it.
+
+use super::config::TrackingConfig;
+use super::consistency::{Potential, class_slot, histogram_peak};
+use super::regions::Region;
+use super::template::{Crop, Planes, Template};
+use super::types::{BBox, EventKind, Motion, Point, TRAJECTORY_LEN, Target, TargetClass};
+
+/// The best match of a track's template on this frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Match {
+    pub score: f32,
+    /// Top-left of the template at the match.
+    pub left: i32,
+    pub top: i32,
+    /// The motion region matched, or `None` for R_n(0) (the previous position).
+    pub region: Option<usize>,
+}
+
+/// A box in floating-point pixels.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct FBox {
+    pub left: f32,
+    pub top: f32,
+    pub width: f32,
+    pub height: f32,
+}
+
+impl FBox {
+    fn of_region(r: &Region) -> Self {
+        FBox {
+            left: r.x0 as f32,
+            top: r.y0 as f32,
+            width: r.width() as f32,
+            height: r.height() as f32,
+        }
+    }
+
+    fn centre(&self) -> (f32, f32) {
+        (self.left + self.width / 2.0, self.top + self.height / 2.0)
+    }
+
+    fn area(&self) -> f32 {
+        self.width * self.height
+    }
+
+    pub fn iou(&self, o: &FBox) -> f32 {
+        let ix = (self.left + self.width).min(o.left + o.width) - self.left.max(o.left);
+        let iy = (self.top + self.height).min(o.top + o.height) - self.top.max(o.top);
+        if ix <= 0.0 || iy <= 0.0 {
+            return 0.0;
+        }
+        let inter = ix * iy;
+        inter / (self.area() + o.area() - inter)
+    }
+
+    /// Motion cropping (§4.0.1) of a region's box: the trailing `|v|` pixels are background
+    /// the target has just uncovered.
+    fn cropped(mut self, crop: Crop) -> Self {
+        let dx = (crop.dx.unsigned_abs() as f32)
+            .min(self.width - 1.0)
+            .max(0.0);
+        let dy = (crop.dy.unsigned_abs() as f32)
+            .min(self.height - 1.0)
+            .max(0.0);
+        if crop.dx > 0 {
+            self.left += dx;
+        }
+        if crop.dy > 0 {
+            self.top += dy;
+        }
+        self.width -= dx;
+        self.height -= dy;
+        self
+    }
+}
+
+/// A classified target being tracked.
+#[derive(Debug, Clone)]
+pub struct Track {
+    pub id: u64,
+    pub class: TargetClass,
+    pub hist: [u32; 3],
+    pub first_seq: u64,
+    /// Frames since first seen as a potential target.
+    pub age: u32,
+    pub bbox: FBox,
+    pub velocity: (f32, f32),
+    pub template: Template,
+    /// Top-left of the template in the image.
+    pub tpl_left: i32,
+    pub tpl_top: i32,
+    pub since_good: u32,
+    pub since_support: u32,
+    pub still_frames: u32,
+    pub motion: Motion,
+    pub score: f32,
+    trajectory: [Point; TRAJECTORY_LEN],
+    traj_len: usize,
+    traj_next: usize,
+    dup_frames: u32,
+    /// The target has been announced (target.new) and is reported while classified.
+    pub reported: bool,
+    pub lost: bool,
+    /// This frame's match, between matching and updating.
+    pub pending: Match,
+}
+
+fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
+    (
+        left as f32 + t.width as f32 / 2.0,
+        top as f32 + t.height as f32 / 2.0,
+    )
+}
+
+/// Best match of `t`'s template (§4, Fig. 6): each candidate motion region near the target,
+/// and R_n(0), the patch at its previous position; in vigil mode also the position the
+/// velocity predicts, and a region is preferred to R_n(0) unless clearly worse (motion
+/// guides the match, so the template does not drift onto background).
+pub fn best_match(
+    t: &Track,
+    p: Planes,
+    regions: &[Region],
+    tc: &TrackingConfig,
+    vigil: bool,
+) -> Match {
+    let tpl = &t.template;
+    let (cx, cy) = t.bbox.centre();
+    let (vx, vy) = if vigil { t.velocity } else { (0.0, 0.0) };
+    let (px, py) = (cx + vx, cy + vy);
+    let diag = (t.bbox.width.powi(2) + t.bbox.height.powi(2)).sqrt();
+    let speed = (t.velocity.0.powi(2) + t.velocity.1.powi(2)).sqrt();
+    let gate = tc.candidate_gate * diag + speed + 2.0;
+    let mut best_region = Match {
+        score: f32::NEG_INFINITY,
+        ..Match::default()
+    };
+    for (i, r) in regions.iter().enumerate() {
+        if (r.cx - px).powi(2) + (r.cy - py).powi(2) > gate * gate {
+            continue;
+        }
+        let rc = FBox::of_region(r).centre();
+        let left = (rc.0 - tpl.width as f32 / 2.0).round() as i32;
+        let top = (rc.1 - tpl.height as f32 / 2.0).round() as i32;
+        let (s, l, tp) = tpl.search(p, left, top, tc.search_radius);
+        if s > best_region.score {
+            best_region = Match {
+                score: s,
+                left: l,
+                top: tp,
+                region: Some(i),
+            };
+        }
+    }
+    let (s0, l0, t0) = tpl.search(p, t.tpl_left, t.tpl_top, tc.search_radius);
+    let mut r0 = Match {
+        score: s0,
+        left: l0,
+        top: t0,
+        region: None,
+    };
+    if vigil && speed > 0.5 {
+        let (s, l, tp) = tpl.search(
+            p,
+            t.tpl_left + vx.round() as i32,
+            t.tpl_top + vy.round() as i32,
+            tc.search_radius,
+        );
+        if s > r0.score {
+            r0 = Match {
+                score: s,
+                left: l,
+                top: tp,
+                region: None,
+            };
+        }
+    }
+    let margin = if vigil { 0.1 } else { 0.0 };
+    if best_region.region.is_some()
+        && best_region.score >= r0.score - margin
+        && (!vigil || best_region.score >= tc.ncc_min)
+    {
+        best_region
+    } else {
+        r0
+    }
+}
+
+impl Track {
+    /// A new track from a potential target just classified: the template is trained on
+    /// its motion region (§4: "classified motion regions are used as training templates").
+    pub fn new(
+        id: u64,
+        class: TargetClass,
+        p: &Potential,
+        planes: Planes,
+        tc: &TrackingConfig,
+        crop: bool,
+        seq: u64,
+    ) -> Self {
+        let _ = seq;
+        let c = if crop {
+            Crop::from_velocity(p.velocity.0, p.velocity.1)
+        } else {
+            Crop::default()
+        };
+        let bbox = FBox::of_region(&p.region).cropped(c);
+        let mut template = Template::default();
+        let (l, t) = (bbox.left as i32, bbox.top as i32);
+        template.train(
+            planes,
+            l,
+            t,
+            bbox.width as u32,
+            bbox.height as u32,
+            tc.template_max_side,
+            Crop::default(),
+        );
+        let mut track = Track {
+            id,
+            class,
+            hist: p.hist,
+            first_seq: p.first_seq,
+            age: p.age,
+            bbox,
+            velocity: p.velocity,
+            template,
+            tpl_left: l,
+            tpl_top: t,
+            since_good: 0,
+            since_support: 0,
+            still_frames: 0,
+            motion: Motion::Moving,
+            score: 1.0,
+            trajectory: [Point::default(); TRAJECTORY_LEN],
+            traj_len: 0,
+            traj_next: 0,
+            dup_frames: 0,
+            reported: true,
+            lost: false,
+            pending: Match::default(),
+        };
+        track.push_trajectory();
+        track
+    }
+
+    fn push_trajectory(&mut self) {
+        let (x, y) = self.bbox.centre();
+        self.trajectory[self.traj_next] = Point { x, y };
+        self.traj_next = (self.traj_next + 1) % TRAJECTORY_LEN;
+        self.traj_len = (self.traj_len + 1).min(TRAJECTORY_LEN);
+    }
+
+    /// Applies this frame's match: box, velocity, template, class histogram, motion state,
+    /// loss. Returns the events it causes.
+    #[allow(clippy::too_many_arguments)]
+    pub fn apply(
+        &mut self,
+        p: Planes,
+        m: Match,
+        region: Option<Region>,
+        shared: bool,
+        class_of: Option<TargetClass>,
+        tc: &TrackingConfig,
+        vigil: bool,
+    ) -> [Option<EventKind>; 2] {
+        self.age += 1;
+        self.score = m.score;
+        let good = m.score >= tc.ncc_min;
+        let old = self.bbox.centre();
+        if good {
+            self.since_good = 0;
+            let region_box = region
+                .filter(|_| !shared)
+                .map(|r| FBox::of_region(&r))
+                .filter(|b| {
+                    let ratio = b.area() / self.bbox.area().max(1.0);
+                    (0.4..=2.5).contains(&ratio) || !vigil
+                });
+            let crop = if tc.motion_crop {
+                Crop::from_velocity(self.velocity.0, self.velocity.1)
+            } else {
+                Crop::default()
+            };
+            self.bbox = match region_box {
+                Some(b) if vigil => b,
+                Some(b) => b.cropped(crop),
+                None => {
+                    let (tx, ty) = centre_of(&self.template, m.left, m.top);
+                    FBox {
+                        left: tx - self.bbox.width / 2.0,
+                        top: ty - self.bbox.height / 2.0,
+                        ..self.bbox
+                    }
+                }
+            };
+            let new = self.bbox.centre();
+            let d = (new.0 - old.0, new.1 - old.1);
+            self.velocity = if vigil {
+                (0.5 * (self.velocity.0 + d.0), 0.5 * (self.velocity.1 + d.1))
+            } else {
+                d
+            };
+            let (tw, th) = (self.template.width as f32, self.template.height as f32);
+            let resized =
+                (self.bbox.width - tw).abs() > 0.2 * tw || (self.bbox.height - th).abs() > 0.2 * th;
+            if vigil && region_box.is_some() && resized {
+                self.tpl_left = self.bbox.left as i32;
+                self.tpl_top = self.bbox.top as i32;
+                self.template.train(
+                    p,
+                    self.tpl_left,
+                    self.tpl_top,
+                    self.bbox.width as u32,
+                    self.bbox.height as u32,
+                    tc.template_max_side,
+                    Crop::default(),
+                );
+            } else {
+                self.tpl_left = m.left;
+                self.tpl_top = m.top;
+                let crop = if tc.motion_crop && !vigil {
+                    Crop::from_velocity(self.velocity.0, self.velocity.1)
+                } else {
+                    Crop::default()
+                };
+                self.template.update(p, m.left, m.top, tc.alpha, crop);
+            }
+        } else {
+            self.since_good += 1;
+        }
+        if vigil {
+            let supported = m.region.is_some() || self.motion_share(p) >= 0.15;
+            self.since_support = if supported { 0 } else { self.since_support + 1 };
+        }
+        self.push_trajectory();
+        let mut events = [None, None];
+        if let (Some(c), true) = (class_of, good) {
+            self.hist[class_slot(c)] += 1;
+            let (peak, _) = histogram_peak(&self.hist);
+            if peak != self.class {
+                events[0] = Some(EventKind::TargetClassChanged {
+                    from: self.class,
+                    to: peak,
+                });
+                self.class = peak;
+            }
+        }
+        events[1] = self.update_motion(tc);
+        let no_support =
+            vigil && tc.motion_support_frames > 0 && self.since_support > tc.motion_support_frames;
+        if self.since_good > tc.lost_after || no_support {
+            self.lost = true;
+        }
+        events
+    }
+
+    fn update_motion(&mut self, tc: &TrackingConfig) -> Option<EventKind> {
+        let speed = (self.velocity.0.powi(2) + self.velocity.1.powi(2)).sqrt();
+        if speed < tc.stop_speed {
+            self.still_frames += 1;
+        } else {
+            self.still_frames = 0;
+        }
+        match self.motion {
+            Motion::Moving if self.still_frames >= tc.stop_frames => {
+                self.motion = Motion::Stationary;
+                Some(EventKind::TargetStopped)
+            }
+            Motion::Stationary if speed > 2.0 * tc.stop_speed => {
+                self.motion = Motion::Moving;
+                Some(EventKind::TargetMoving)
+            }
+            _ => None,
+        }
+    }
+
+    /// Share of motion pixels in the box (sampled every other pixel).
+    fn motion_share(&self, p: Planes) -> f32 {
+        let Some((x0, y0, x1, y1)) = self.pixel_box(p.width, p.height, 0) else {
+            return 0.0;
+        };
+        let (mut set, mut all) = (0u32, 0u32);
+        for y in (y0..y1).step_by(2) {
+            for &m in p.motion[y * p.width + x0..y * p.width + x1]
+                .iter()
+                .step_by(2)
+            {
+                set += u32::from(m);
+                all += 1;
+            }
+        }
+        if all == 0 {
+            0.0
+        } else {
+            set as f32 / all as f32
+        }
+    }
+
+    /// True when `(x, y)` is inside the box grown by `margin` pixels.
+    pub fn contains(&self, x: f32, y: f32, margin: f32) -> bool {
+        let b = &self.bbox;
+        x >= b.left - margin
+            && x < b.left + b.width + margin
+            && y >= b.top - margin
+            && y < b.top + b.height + margin
+    }
+
+    /// True when the target has left the image (under a quarter of its box is inside).
+    pub fn leaves(&self, width: usize, height: usize) -> bool {
+        let b = &self.bbox;
+        let ix = (b.left + b.width).min(width as f32) - b.left.max(0.0);
+        let iy = (b.top + b.height).min(height as f32) - b.top.max(0.0);
+        ix <= 0.0 || iy <= 0.0 || ix * iy < 0.25 * b.area()
+    }
+
+    /// The box grown by `margin`, clipped to the image, as `x0, y0, x1, y1` (exclusive).
+    pub fn pixel_box(
+        &self,
+        width: usize,
+        height: usize,
+        margin: i32,
+    ) -> Option<(usize, usize, usize, usize)> {
+        let b = &self.bbox;
+        let x0 = (b.left.floor() as i32 - margin).clamp(0, width as i32) as usize;
+        let y0 = (b.top.floor() as i32 - margin).clamp(0, height as i32) as usize;
+        let x1 = ((b.left + b.width).ceil() as i32 + margin).clamp(0, width as i32) as usize;
+        let y1 = ((b.top + b.height).ceil() as i32 + margin).clamp(0, height as i32) as usize;
+        (x1 > x0 && y1 > y0).then_some((x0, y0, x1, y1))
+    }
+
+    /// Reported when classified human or vehicle (clutter never is); in vigil mode only
+    /// while its matches are good (a target coasting on a poor match is not shown).
+    pub fn reportable(&self, vigil: bool) -> bool {
+        self.class != TargetClass::Other && (!vigil || self.since_good <= 1)
+    }
+
+    /// Writes the track into `t` (reusing its trajectory buffer).
+    pub fn write_target(&self, t: &mut Target) {
+        let (cx, cy) = self.bbox.centre();
+        let (_, share) = histogram_peak(&self.hist);
+        let b = &self.bbox;
+        t.id = self.id;
+        t.class = self.class;
+        t.confidence = share;
+        t.bbox = BBox {
+            left: b.left.round() as i32,
+            top: b.top.round() as i32,
+            width: b.width.round().max(1.0) as u32,
+            height: b.height.round().max(1.0) as u32,
+        };
+        t.centroid = Point { x: cx, y: cy };
+        t.velocity = Point {
+            x: self.velocity.0,
+            y: self.velocity.1,
+        };
+        t.age = self.age;
+        t.first_seq = self.first_seq;
+        t.motion = self.motion;
+        t.trajectory.clear();
+        let start = (self.traj_next + TRAJECTORY_LEN - self.traj_len) % TRAJECTORY_LEN;
+        for k in 0..self.traj_len {
+            t.trajectory
+                .push(self.trajectory[(start + k) % TRAJECTORY_LEN]);
+        }
+    }
+}
+
+/// Two tracks on one object (a target split by differencing and classified twice): when
+/// their boxes overlap (IoU > 0.5) and they move alike for 3 frames, the younger is dropped.
+/// Crossing targets overlap too, but move differently.
+pub fn drop_duplicates(tracks: &mut [Track]) {
+    for i in 0..tracks.len() {
+        let mut dup = false;
+        for j in 0..tracks.len() {
+            if i == j || tracks[j].lost || tracks[j].id > tracks[i].id {
+                continue;
+            }
+            let (a, b) = (&tracks[i], &tracks[j]);
+            let dv = ((a.velocity.0 - b.velocity.0).powi(2)
+                + (a.velocity.1 - b.velocity.1).powi(2))
+            .sqrt();
+            if a.bbox.iou(&b.bbox) > 0.5 && dv < 1.0 {
+                dup = true;
+            }
+        }
+        let t = &mut tracks[i];
+        t.dup_frames = if dup { t.dup_frames + 1 } else { 0 };
+        if t.dup_frames >= 3 {
+            t.lost = true;
+        }
+    }
+}

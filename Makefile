@@ -5,7 +5,7 @@ CARGO ?= cargo
 DEMO_DIR ?= target/demo
 DEMO_SCENE ?= mixed-traffic
 
-.PHONY: all build demo test lint bench deps-build deps-test
+.PHONY: all build demo test test-v4l2 lint bench deps-build deps-test
 
 all: build
 
@@ -25,6 +25,10 @@ demo: build
 
 test: deps-test
 	$(CARGO) test --all-targets
+
+# vigil on real V4L2 drivers (vivid, v4l2loopback) in a qemu VM; needs root on Debian 12.
+test-v4l2: deps-test
+	tests/v4l2-vm/run.sh
 
 lint:
 	$(CARGO) fmt --check

@@ -1,0 +1,485 @@
+//! vigil on real V4L2 drivers: vivid (the kernel's virtual camera) and v4l2loopback fed
+//! from a file. These need the devices, so they are ignored in `cargo test` and run by
+//! `make test-v4l2` (tests/v4l2-vm/run.sh), which boots a VM with both drivers loaded and
+//! runs this binary there with `--ignored`.
+//!
+//! The guest's devices: vivid's /dev/video0 (capture), video1 (output), vbi0, radio0 and
+//! more; v4l2loopback's /dev/video9, fed by `tests/v4l2-vm/feeder.c`.
+
+use std::io::{BufRead, BufReader};
+use std::os::unix::process::CommandExt;
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+const VIVID: &str = "/dev/video0";
+const LOOPBACK: &str = "/dev/video9";
+const IGNORE: &str = "needs vivid and v4l2loopback: run `make test-v4l2`";
+
+fn vigil() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_vigil"))
+}
+
+fn env_path(name: &str) -> PathBuf {
+    PathBuf::from(std::env::var_os(name).unwrap_or_else(|| panic!("{name} is unset: {IGNORE}")))
+}
+
+fn out_dir() -> PathBuf {
+    env_path("VIGIL_VM_OUT")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+// --- vigil probe -------------------------------------------------------------------------
+
+fn probe(args: &[&str]) -> Output {
+    vigil()
+        .arg("probe")
+        .args(args)
+        .output()
+        .expect("vigil probe runs")
+}
+
+fn probe_json(args: &[&str]) -> Value {
+    let out = probe(args);
+    assert!(
+        out.status.success(),
+        "vigil probe {args:?} failed: {}\n{}",
+        text(&out.stderr),
+        text(&out.stdout)
+    );
+    serde_json::from_slice(&out.stdout).expect("probe prints JSON")
+}
+
+/// Probes `device` for `frames` frames of `format` at 640x480 and checks what it reports.
+fn check_probe(device: &str, format: &str, fps: u32, frames: u64) -> f64 {
+    let fps_arg = fps.to_string();
+    let frames_arg = frames.to_string();
+    let r = probe_json(&[
+        device, "--format", format, "--fps", &fps_arg, "--frames", &frames_arg,
+    ]);
+    let g = &r["granted"];
+    assert_eq!(g["format"], format, "{device}: granted format: {r:#}");
+    assert_eq!((g["width"].as_u64(), g["height"].as_u64()), (Some(640), Some(480)));
+    assert_eq!(g["kind"], "v4l2");
+    let c = &r["capture"];
+    assert_eq!(c["frames"], frames, "{device} {format}: {r:#}");
+    assert_eq!(c["corrupt"], 0, "{device} {format}: {r:#}");
+    let measured = c["measured_fps"].as_f64().expect("a measured rate");
+    println!(
+        "probe {device} {format}: granted {}x{} at {} fps, measured {measured:.2} fps, {} gaps, \
+         bytesperline {}",
+        g["width"], g["height"], g["fps"], c["sequence_gaps"], r["bytesperline"]
+    );
+    measured
+}
+
+#[test]
+#[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
+fn probe_negotiates_every_vivid_format() {
+    let r = probe_json(&[VIVID, "--frames", "0"]);
+    assert_eq!(r["device"]["driver"], "vivid");
+    let supported: Vec<&str> = r["device"]["supported"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    for f in ["GREY", "YUYV", "NV12", "YU12"] {
+        assert!(supported.contains(&f), "vivid offers {f}: {supported:?}");
+    }
+    // auto prefers GREY, which vivid offers.
+    assert_eq!(r["granted"]["format"], "GREY");
+    for f in ["GREY", "YUYV", "NV12", "YU12"] {
+        let fps = check_probe(VIVID, f, 25, 25);
+        // vivid paces by its own clock; under emulation it may fall behind, never ahead.
+        assert!(fps > 5.0 && fps < 27.5, "{f}: measured {fps} fps");
+    }
+}
+
+/// The feeder as a child: it fills the loopback until dropped.
+struct Feeder(Child);
+
+impl Feeder {
+    fn start(format: &str, file: &str, fps: u32) -> Feeder {
+        let mut child = Command::new(env_path("VIGIL_VM_FEEDER"))
+            .args([LOOPBACK, format, "640", "480", &fps.to_string()])
+            .arg(env_path("VIGIL_VM_FEEDS").join(file))
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("feeder starts");
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .expect("feeder reports");
+        assert!(line.starts_with("feeding"), "feeder: {line:?}");
+        Feeder(child)
+    }
+}
+
+impl Drop for Feeder {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+#[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
+fn probe_reads_mjpg_and_yuyv_from_the_loopback() {
+    for (format, file) in [("MJPG", "testsrc-640x480.mjpg"), ("YUYV", "testsrc-640x480.yuyv")] {
+        let _feeder = Feeder::start(format, file, 30);
+        let r = probe_json(&[LOOPBACK, "--frames", "0"]);
+        assert_eq!(r["device"]["driver"], "v4l2 loopback");
+        assert_eq!(r["device"]["supported"], serde_json::json!([format]));
+        let fps = check_probe(LOOPBACK, format, 30, 30);
+        assert!(fps > 5.0 && fps < 33.0, "{format}: measured {fps} fps");
+    }
+}
+
+#[test]
+#[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
+fn wrong_devices_give_clear_errors() {
+    let cases: [(&str, &[&str]); 4] = [
+        ("/dev/vbi0", &["not a video capture device", "VBI capture"]),
+        ("/dev/radio0", &["not a video capture device", "radio"]),
+        ("/dev/video1", &["not a video capture device", "video output"]),
+        ("/dev/video77", &["no such device", "/dev/video77"]),
+    ];
+    for (device, needles) in cases {
+        let out = probe(&[device]);
+        let err = text(&out.stderr);
+        assert!(!out.status.success(), "{device} must fail");
+        for n in needles {
+            assert!(err.contains(n), "{device}: {n:?} not in: {err}");
+        }
+        println!("{device}: {}", err.trim());
+    }
+    // Unreadable: an unprivileged user on the root-only node (no udev in the guest, so
+    // devtmpfs leaves it 0600 root).
+    let out = vigil()
+        .args(["probe", VIVID])
+        .uid(65534)
+        .gid(65534)
+        .output()
+        .expect("vigil runs as nobody");
+    let err = text(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("permission denied"), "{err}");
+    assert!(err.contains("video"), "the error names the group to join: {err}");
+    println!("{VIVID} as nobody: {}", err.trim());
+}
+
+// --- vigil run -----------------------------------------------------------------------------
+
+/// The daemon as a child on 127.0.0.1:`port`, killed when dropped.
+struct Daemon {
+    child: Option<Child>,
+    port: u16,
+    log: PathBuf,
+}
+
+impl Daemon {
+    fn start(name: &str, port: u16, source_toml: &str) -> Daemon {
+        let dir = out_dir();
+        let config = dir.join(format!("{name}.toml"));
+        std::fs::write(&config, format!("[source]\n{source_toml}\n")).unwrap();
+        let log = dir.join(format!("{name}.log"));
+        let child = vigil()
+            .args(["run", "--config"])
+            .arg(&config)
+            .args(["--listen", &format!("127.0.0.1:{port}")])
+            .stdout(Stdio::null())
+            .stderr(std::fs::File::create(&log).unwrap())
+            .spawn()
+            .expect("vigil run starts");
+        Daemon {
+            child: Some(child),
+            port,
+            log,
+        }
+    }
+
+    fn get(&self, path: &str) -> Option<Value> {
+        ureq::get(&format!("http://127.0.0.1:{}{path}", self.port))
+            .timeout(Duration::from_secs(5))
+            .call()
+            .ok()?
+            .into_json()
+            .ok()
+    }
+
+    fn status(&self) -> Value {
+        self.get("/api/v1/status")
+            .unwrap_or_else(|| panic!("no status; log:\n{}", self.log_text()))
+    }
+
+    /// Polls the status until `ok` holds, for at most `within`.
+    fn wait_status(&self, what: &str, within: Duration, ok: impl Fn(&Value) -> bool) -> Value {
+        let start = Instant::now();
+        loop {
+            if let Some(s) = self.get("/api/v1/status") {
+                if ok(&s) {
+                    return s;
+                }
+                if start.elapsed() > within {
+                    panic!("{what}: not within {within:?}: {s:#}\nlog:\n{}", self.log_text());
+                }
+            } else if start.elapsed() > within {
+                panic!("{what}: no API within {within:?}; log:\n{}", self.log_text());
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
+    fn events(&self) -> Vec<Value> {
+        self.get("/api/v1/events?since=0&limit=1000")
+            .and_then(|v| v["events"].as_array().cloned())
+            .unwrap_or_default()
+    }
+
+    fn log_text(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    /// SIGTERM, and the exit status.
+    fn stop(mut self) -> std::process::ExitStatus {
+        let mut child = self.child.take().unwrap();
+        let _ = Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status();
+        let deadline = Instant::now() + Duration::from_secs(20);
+        loop {
+            if let Some(status) = child.try_wait().unwrap() {
+                return status;
+            }
+            if Instant::now() > deadline {
+                let _ = child.kill();
+                panic!("vigil did not exit after SIGTERM; log:\n{}", self.log_text());
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+}
+
+fn streaming(s: &Value) -> bool {
+    s["source"]["state"] == "streaming" && s["frames"]["processed"].as_u64().unwrap_or(0) > 0
+}
+
+/// Under emulation the first frames come slowly: boot-time caches, page faults.
+const START: Duration = Duration::from_secs(60);
+
+/// Runs the daemon on `device` in `format` and checks status and throughput.
+fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
+    let d = Daemon::start(
+        &format!("run-{format}-{port}"),
+        port,
+        &format!(
+            "input = \"{device}\"\nformat = \"{format}\"\nwidth = 640\nheight = 480\nfps = {fps}"
+        ),
+    );
+    let s = d.wait_status(&format!("{device} {format} streaming"), START, streaming);
+    let src = &s["source"];
+    assert_eq!(src["format"], format, "{s:#}");
+    assert_eq!((src["width"].as_u64(), src["height"].as_u64()), (Some(640), Some(480)));
+    assert_eq!(src["fps"].as_f64(), Some(f64::from(fps)), "{s:#}");
+    assert!(
+        src["driver"].as_str().unwrap_or("").contains("driver"),
+        "{s:#}"
+    );
+    // Measure over a window after start-up.
+    let before = d.status();
+    std::thread::sleep(Duration::from_secs(4));
+    let after = d.status();
+    let delta = |k: &str| {
+        after["frames"][k].as_u64().unwrap() - before["frames"][k].as_u64().unwrap()
+    };
+    let (captured, processed) = (delta("captured"), delta("processed"));
+    let secs = after["uptime_s"].as_f64().unwrap() - before["uptime_s"].as_f64().unwrap();
+    println!(
+        "run {device} {format}: {:.2} fps captured, {:.2} fps processed over {secs:.1} s \
+         (status fps {} / {}), dropped {}, corrupt {}, driver gaps {}",
+        captured as f64 / secs,
+        processed as f64 / secs,
+        after["fps_captured"],
+        after["fps_processed"],
+        after["frames"]["dropped"],
+        after["frames"]["corrupt"],
+        after["frames"]["driver_gaps"],
+    );
+    assert!(captured > 0, "{after:#}");
+    assert_eq!(after["frames"]["dropped"], 0, "every frame is processed: {after:#}");
+    assert_eq!(after["frames"]["corrupt"], 0, "{after:#}");
+    // Frames in flight at the two samples: at most the queue's few.
+    assert!(captured.abs_diff(processed) <= 3, "captured {captured}, processed {processed}");
+    assert!(d.stop().success(), "vigil exits cleanly on SIGTERM");
+}
+
+#[test]
+#[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
+fn daemon_streams_every_vivid_format() {
+    for (i, f) in ["GREY", "YUYV", "NV12", "YU12"].into_iter().enumerate() {
+        check_daemon_format(18100 + i as u16, VIVID, f, 25);
+    }
+}
+
+#[test]
+#[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
+fn daemon_streams_mjpg_from_the_loopback() {
+    let _feeder = Feeder::start("MJPG", "testsrc-640x480.mjpg", 30);
+    check_daemon_format(18110, LOOPBACK, "MJPG", 30);
+}
+
+fn v4l2_ctl(device: &str, control: &str) {
+    let out = Command::new("v4l2-ctl")
+        .args(["-d", device, "-c", &format!("{control}=1")])
+        .output()
+        .expect("v4l2-ctl runs");
+    assert!(out.status.success(), "v4l2-ctl -c {control}: {}", text(&out.stderr));
+}
+
+fn event_types(events: &[Value]) -> Vec<String> {
+    events
+        .iter()
+        .map(|e| e["type"].as_str().unwrap_or("?").to_string())
+        .collect()
+}
+
+/// vivid's `disconnect` acts like pulling a USB camera: every open handle fails with
+/// ENODEV, and the node works again once the last handle is closed, so the device "comes
+/// back" the moment vigil lets go of it. vivid's picture is the same before and after.
+#[test]
+#[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
+fn daemon_reconnects_after_vivid_disconnect() {
+    let d = Daemon::start(
+        "disconnect",
+        18120,
+        "input = \"/dev/video0\"\nformat = \"YUYV\"\nwidth = 640\nheight = 480\nfps = 25",
+    );
+    d.wait_status("streaming", START, streaming);
+    let before = d.status();
+    v4l2_ctl(VIVID, "disconnect");
+    let t0 = Instant::now();
+    // Either state may be seen first: the loss is noticed and repaired quickly.
+    d.wait_status("loss noticed", Duration::from_secs(10), |s| {
+        s["source_losses"].as_u64() > before["source_losses"].as_u64()
+    });
+    let s = d.wait_status("streaming again", Duration::from_secs(10), |s| {
+        s["source"]["state"] == "streaming"
+            && s["frames"]["processed"].as_u64() > before["frames"]["processed"].as_u64()
+    });
+    let back = t0.elapsed();
+    let events = d.events();
+    let types = event_types(&events);
+    let lost = types.iter().position(|t| t == "source.lost");
+    let restored = types.iter().position(|t| t == "source.restored");
+    assert!(
+        lost.is_some() && restored > lost,
+        "source.lost then source.restored: {types:?}"
+    );
+    let downtime = events[restored.unwrap()]["downtime_ms"].as_u64().unwrap();
+    println!(
+        "disconnect: source.lost -> source.restored downtime {downtime} ms; API saw streaming \
+         again {:.2} s after the disconnect; error: {}",
+        back.as_secs_f64(),
+        events[lost.unwrap()]["error"]
+    );
+    assert!(downtime < 2000, "restored within 2 s of the device coming back: {downtime} ms");
+    // No false target from the reconnect: the pipeline resets its previous frame.
+    std::thread::sleep(Duration::from_secs(2));
+    let targets = d.get("/api/v1/targets").unwrap();
+    assert_eq!(
+        targets["targets"].as_array().map(Vec::len),
+        Some(0),
+        "vivid's static pattern has no targets: {targets:#}"
+    );
+    assert!(
+        !types.iter().any(|t| t.starts_with("target.")),
+        "no target events: {types:?}"
+    );
+    assert_eq!(s["source"]["state"], "streaming");
+    assert!(d.stop().success());
+}
+
+/// Each of vivid's error injections while streaming: logged, counted, recovered.
+#[test]
+#[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
+fn daemon_recovers_from_injected_driver_faults() {
+    let d = Daemon::start(
+        "faults",
+        18130,
+        "input = \"/dev/video0\"\nformat = \"GREY\"\nwidth = 640\nheight = 480\nfps = 25",
+    );
+    d.wait_status("streaming", START, streaming);
+    for control in [
+        "inject_v4l2_buf_flag_error",
+        "inject_vidioc_qbuf_error",
+        "inject_fatal_streaming_error",
+        "inject_vidioc_streamon_error",
+        "inject_vidioc_reqbufs_error",
+    ] {
+        let before = d.status();
+        let (losses, corrupt) = (
+            before["source_losses"].as_u64().unwrap(),
+            before["frames"]["corrupt"].as_u64().unwrap(),
+        );
+        v4l2_ctl(VIVID, control);
+        // streamon and reqbufs errors fire at the next (re)open: force one with a
+        // disconnect so the injected error is met.
+        if control.contains("streamon") || control.contains("reqbufs") {
+            v4l2_ctl(VIVID, "disconnect");
+        }
+        let t0 = Instant::now();
+        let s = d.wait_status(control, Duration::from_secs(20), |s| {
+            let counted = s["source_losses"].as_u64().unwrap() > losses
+                || s["frames"]["corrupt"].as_u64().unwrap() > corrupt;
+            counted
+                && s["source"]["state"] == "streaming"
+                && s["frames"]["processed"].as_u64() > before["frames"]["processed"].as_u64()
+        });
+        println!(
+            "{control}: recovered in {:.2} s; losses {} -> {}, corrupt {} -> {}; last error {}",
+            t0.elapsed().as_secs_f64(),
+            losses,
+            s["source_losses"],
+            corrupt,
+            s["frames"]["corrupt"],
+            s["source"]["last_error"]
+        );
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let log = d.log_text();
+    assert!(!log.contains("panicked"), "no panic:\n{log}");
+    assert!(d.stop().success());
+}
+
+#[test]
+#[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
+fn daemon_retries_a_missing_device_and_says_so() {
+    let d = Daemon::start("missing", 18140, "input = \"/dev/video42\"");
+    let s = d.wait_status("reconnecting", START, |s| {
+        s["source"]["state"] == "reconnecting" && !s["source"]["last_error"].is_null()
+    });
+    let err = s["source"]["last_error"].as_str().unwrap().to_string();
+    assert!(err.contains("/dev/video42") && err.contains("no such device"), "{err}");
+    // Still retrying a few seconds later, API up, nothing processed.
+    std::thread::sleep(Duration::from_secs(5));
+    let s = d.status();
+    assert_eq!(s["source"]["state"], "reconnecting", "{s:#}");
+    assert_eq!(s["frames"]["processed"], 0);
+    println!("missing device: state reconnecting, last error {err:?}");
+    assert!(d.stop().success());
+}

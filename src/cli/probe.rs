@@ -62,8 +62,8 @@ struct Capture {
 }
 
 pub fn run(args: ProbeArgs) -> anyhow::Result<ExitCode> {
-    let description = v4l2::describe(&args.device)
-        .with_context(|| format!("probing {}", args.device.display()))?;
+    // The source's errors name the device already.
+    let description = v4l2::describe(&args.device)?;
     let options = V4l2Options {
         format: args.format,
         width: args.width,

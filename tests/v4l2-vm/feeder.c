@@ -16,7 +16,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/ioctl.h>
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -66,8 +65,15 @@ int main(int argc, char **argv) {
     if (in < 0) die(argv[6]);
     struct stat st;
     if (fstat(in, &st) < 0) die("fstat");
-    const unsigned char *data = mmap(NULL, st.st_size, PROT_READ, MAP_PRIVATE, in, 0);
-    if (data == MAP_FAILED) die("mmap");
+    /* Read it all up front: the file lives on the host (9p), and paging it in frame by
+     * frame under emulation cannot keep a 640x480 YUYV stream at 30 fps. */
+    unsigned char *data = malloc(st.st_size);
+    if (!data) die("malloc");
+    for (off_t got = 0; got < st.st_size;) {
+        ssize_t r = read(in, data + got, st.st_size - got);
+        if (r <= 0) die("read");
+        got += r;
+    }
     struct frame *frames;
     size_t n = split(data, st.st_size, mjpg, (size_t)w * h * 2, &frames);
     if (n == 0) {

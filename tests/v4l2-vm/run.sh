@@ -127,7 +127,7 @@ say "building vigil and the checks (host)"
 cd "$root"
 cargo build --bin vigil
 checks=$(cargo test --test v4l2_vm --no-run --message-format=json 2>/dev/null |
-    sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -1)
+    grep '"name":"v4l2_vm"' | sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -1)
 [ -x "$checks" ] || die "could not build tests/v4l2_vm.rs (run: cargo test --test v4l2_vm --no-run)"
 
 # --- clips for the loopback, converted on the host at native speed ------------------------
@@ -167,7 +167,7 @@ timeout --foreground -k 5 "$timeout_s" qemu-system-x86_64 -nodefaults -no-reboot
     -smp "$cpus" -m "$mem" -display none -serial "file:$out/console.log" \
     -kernel "$vmlinux" -initrd "$initrd" \
     -append "console=ttyS0 quiet mitigations=off cryptomgr.notests panic=-1 vigil_out=$out" \
-    -fsdev local,id=hostroot,path=/,security_model=none,readonly=on \
+    -fsdev local,id=hostroot,path=/,security_model=none,readonly=on,multidevs=remap \
     -device virtio-9p-pci,fsdev=hostroot,mount_tag=hostroot \
     -fsdev local,id=out,path="$out",security_model=none \
     -device virtio-9p-pci,fsdev=out,mount_tag=out &

@@ -18,8 +18,12 @@ const VIVID: &str = "/dev/video0";
 const LOOPBACK: &str = "/dev/video9";
 const IGNORE: &str = "needs vivid and v4l2loopback: run `make test-v4l2`";
 
+/// The binary under test: the harness passes the release build in `VIGIL_BIN` (what a
+/// camera box runs); cargo's own build otherwise.
 fn vigil() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_vigil"))
+    Command::new(
+        std::env::var_os("VIGIL_BIN").unwrap_or_else(|| env!("CARGO_BIN_EXE_vigil").into()),
+    )
 }
 
 fn env_path(name: &str) -> PathBuf {
@@ -60,11 +64,20 @@ fn check_probe(device: &str, format: &str, fps: u32, frames: u64) -> f64 {
     let fps_arg = fps.to_string();
     let frames_arg = frames.to_string();
     let r = probe_json(&[
-        device, "--format", format, "--fps", &fps_arg, "--frames", &frames_arg,
+        device,
+        "--format",
+        format,
+        "--fps",
+        &fps_arg,
+        "--frames",
+        &frames_arg,
     ]);
     let g = &r["granted"];
     assert_eq!(g["format"], format, "{device}: granted format: {r:#}");
-    assert_eq!((g["width"].as_u64(), g["height"].as_u64()), (Some(640), Some(480)));
+    assert_eq!(
+        (g["width"].as_u64(), g["height"].as_u64()),
+        (Some(640), Some(480))
+    );
     assert_eq!(g["kind"], "v4l2");
     let c = &r["capture"];
     assert_eq!(c["frames"], frames, "{device} {format}: {r:#}");
@@ -131,7 +144,10 @@ impl Drop for Feeder {
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn probe_reads_mjpg_and_yuyv_from_the_loopback() {
-    for (format, file) in [("MJPG", "testsrc-640x480.mjpg"), ("YUYV", "testsrc-640x480.yuyv")] {
+    for (format, file) in [
+        ("MJPG", "testsrc-640x480.mjpg"),
+        ("YUYV", "testsrc-640x480.yuyv"),
+    ] {
         let _feeder = Feeder::start(format, file, 30);
         let r = probe_json(&[LOOPBACK, "--frames", "0"]);
         assert_eq!(r["device"]["driver"], "v4l2 loopback");
@@ -147,7 +163,10 @@ fn wrong_devices_give_clear_errors() {
     let cases: [(&str, &[&str]); 4] = [
         ("/dev/vbi0", &["not a video capture device", "VBI capture"]),
         ("/dev/radio0", &["not a video capture device", "radio"]),
-        ("/dev/video1", &["not a video capture device", "video output"]),
+        (
+            "/dev/video1",
+            &["not a video capture device", "video output"],
+        ),
         ("/dev/video77", &["no such device", "/dev/video77"]),
     ];
     for (device, needles) in cases {
@@ -170,7 +189,10 @@ fn wrong_devices_give_clear_errors() {
     let err = text(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("permission denied"), "{err}");
-    assert!(err.contains("video"), "the error names the group to join: {err}");
+    assert!(
+        err.contains("video"),
+        "the error names the group to join: {err}"
+    );
     println!("{VIVID} as nobody: {}", err.trim());
 }
 
@@ -184,15 +206,18 @@ struct Daemon {
 }
 
 impl Daemon {
-    fn start(name: &str, port: u16, source_toml: &str) -> Daemon {
+    /// `source_toml` is the `[source]` table's body; `extra_toml` any further tables.
+    fn start(name: &str, port: u16, source_toml: &str, extra_toml: &str) -> Daemon {
         let dir = out_dir();
         let config = dir.join(format!("{name}.toml"));
-        std::fs::write(&config, format!("[source]\n{source_toml}\n")).unwrap();
+        std::fs::write(&config, format!("[source]\n{source_toml}\n{extra_toml}\n")).unwrap();
         let log = dir.join(format!("{name}.log"));
         let child = vigil()
             .args(["run", "--config"])
             .arg(&config)
             .args(["--listen", &format!("127.0.0.1:{port}")])
+            // Corrupt frames are logged at debug: the checks want their reasons.
+            .args(["--log-level", "info,vigil::daemon::capture=debug"])
             .stdout(Stdio::null())
             .stderr(std::fs::File::create(&log).unwrap())
             .spawn()
@@ -227,10 +252,16 @@ impl Daemon {
                     return s;
                 }
                 if start.elapsed() > within {
-                    panic!("{what}: not within {within:?}: {s:#}\nlog:\n{}", self.log_text());
+                    panic!(
+                        "{what}: not within {within:?}: {s:#}\nlog:\n{}",
+                        self.log_text()
+                    );
                 }
             } else if start.elapsed() > within {
-                panic!("{what}: no API within {within:?}; log:\n{}", self.log_text());
+                panic!(
+                    "{what}: no API within {within:?}; log:\n{}",
+                    self.log_text()
+                );
             }
             std::thread::sleep(Duration::from_millis(100));
         }
@@ -259,7 +290,10 @@ impl Daemon {
             }
             if Instant::now() > deadline {
                 let _ = child.kill();
-                panic!("vigil did not exit after SIGTERM; log:\n{}", self.log_text());
+                panic!(
+                    "vigil did not exit after SIGTERM; log:\n{}",
+                    self.log_text()
+                );
             }
             std::thread::sleep(Duration::from_millis(50));
         }
@@ -290,11 +324,17 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
         &format!(
             "input = \"{device}\"\nformat = \"{format}\"\nwidth = 640\nheight = 480\nfps = {fps}"
         ),
+        // A deeper queue than the default 2 absorbs the emulated guest's scheduling
+        // hiccups (a stalled vCPU for a few hundred ms), which no camera box has.
+        "[capture]\nqueue = 8",
     );
     let s = d.wait_status(&format!("{device} {format} streaming"), START, streaming);
     let src = &s["source"];
     assert_eq!(src["format"], format, "{s:#}");
-    assert_eq!((src["width"].as_u64(), src["height"].as_u64()), (Some(640), Some(480)));
+    assert_eq!(
+        (src["width"].as_u64(), src["height"].as_u64()),
+        (Some(640), Some(480))
+    );
     assert_eq!(src["fps"].as_f64(), Some(f64::from(fps)), "{s:#}");
     assert!(
         src["driver"].as_str().unwrap_or("").contains("driver"),
@@ -304,14 +344,13 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
     let before = d.status();
     std::thread::sleep(Duration::from_secs(4));
     let after = d.status();
-    let delta = |k: &str| {
-        after["frames"][k].as_u64().unwrap() - before["frames"][k].as_u64().unwrap()
-    };
-    let (captured, processed) = (delta("captured"), delta("processed"));
+    let delta =
+        |k: &str| after["frames"][k].as_u64().unwrap() - before["frames"][k].as_u64().unwrap();
+    let (captured, processed, dropped) = (delta("captured"), delta("processed"), delta("dropped"));
     let secs = after["uptime_s"].as_f64().unwrap() - before["uptime_s"].as_f64().unwrap();
     println!(
         "run {device} {format}: {:.2} fps captured, {:.2} fps processed over {secs:.1} s \
-         (status fps {} / {}), dropped {}, corrupt {}, driver gaps {}",
+         (status fps {} / {}), dropped {dropped} (since start {}), corrupt {}, driver gaps {}",
         captured as f64 / secs,
         processed as f64 / secs,
         after["fps_captured"],
@@ -321,26 +360,48 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
         after["frames"]["driver_gaps"],
     );
     assert!(captured > 0, "{after:#}");
-    assert_eq!(after["frames"]["dropped"], 0, "every frame is processed: {after:#}");
-    assert_eq!(after["frames"]["corrupt"], 0, "{after:#}");
+    let log = d.log_text();
+    let warnings: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("WARN") || l.contains("corrupt"))
+        .take(5)
+        .collect();
+    assert_eq!(
+        after["frames"]["corrupt"],
+        0,
+        "{after:#}\n{}",
+        warnings.join("\n")
+    );
+    assert_eq!(
+        after["frames"]["dropped"], 0,
+        "every frame is processed: {after:#}"
+    );
     // Frames in flight at the two samples: at most the queue's few.
-    assert!(captured.abs_diff(processed) <= 3, "captured {captured}, processed {processed}");
+    assert!(
+        captured.abs_diff(processed) <= 3,
+        "captured {captured}, processed {processed}"
+    );
     assert!(d.stop().success(), "vigil exits cleanly on SIGTERM");
 }
+
+/// The daemon's rate in the checks: every frame must be processed, and under emulation
+/// (10-30x slower than the host) the vision core keeps up with 10 fps at 640x480, not 25.
+/// `vigil probe` measures the capture path alone at the drivers' full rates.
+const RUN_FPS: u32 = 10;
 
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn daemon_streams_every_vivid_format() {
     for (i, f) in ["GREY", "YUYV", "NV12", "YU12"].into_iter().enumerate() {
-        check_daemon_format(18100 + i as u16, VIVID, f, 25);
+        check_daemon_format(18100 + i as u16, VIVID, f, RUN_FPS);
     }
 }
 
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn daemon_streams_mjpg_from_the_loopback() {
-    let _feeder = Feeder::start("MJPG", "testsrc-640x480.mjpg", 30);
-    check_daemon_format(18110, LOOPBACK, "MJPG", 30);
+    let _feeder = Feeder::start("MJPG", "bars-640x480.mjpg", RUN_FPS);
+    check_daemon_format(18110, LOOPBACK, "MJPG", RUN_FPS);
 }
 
 fn v4l2_ctl(device: &str, control: &str) {
@@ -348,7 +409,11 @@ fn v4l2_ctl(device: &str, control: &str) {
         .args(["-d", device, "-c", &format!("{control}=1")])
         .output()
         .expect("v4l2-ctl runs");
-    assert!(out.status.success(), "v4l2-ctl -c {control}: {}", text(&out.stderr));
+    assert!(
+        out.status.success(),
+        "v4l2-ctl -c {control}: {}",
+        text(&out.stderr)
+    );
 }
 
 fn event_types(events: &[Value]) -> Vec<String> {
@@ -368,6 +433,7 @@ fn daemon_reconnects_after_vivid_disconnect() {
         "disconnect",
         18120,
         "input = \"/dev/video0\"\nformat = \"YUYV\"\nwidth = 640\nheight = 480\nfps = 25",
+        "",
     );
     d.wait_status("streaming", START, streaming);
     let before = d.status();
@@ -397,7 +463,10 @@ fn daemon_reconnects_after_vivid_disconnect() {
         back.as_secs_f64(),
         events[lost.unwrap()]["error"]
     );
-    assert!(downtime < 2000, "restored within 2 s of the device coming back: {downtime} ms");
+    assert!(
+        downtime < 2000,
+        "restored within 2 s of the device coming back: {downtime} ms"
+    );
     // No false target from the reconnect: the pipeline resets its previous frame.
     std::thread::sleep(Duration::from_secs(2));
     let targets = d.get("/api/v1/targets").unwrap();
@@ -422,6 +491,7 @@ fn daemon_recovers_from_injected_driver_faults() {
         "faults",
         18130,
         "input = \"/dev/video0\"\nformat = \"GREY\"\nwidth = 640\nheight = 480\nfps = 25",
+        "",
     );
     d.wait_status("streaming", START, streaming);
     for control in [
@@ -469,12 +539,15 @@ fn daemon_recovers_from_injected_driver_faults() {
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn daemon_retries_a_missing_device_and_says_so() {
-    let d = Daemon::start("missing", 18140, "input = \"/dev/video42\"");
+    let d = Daemon::start("missing", 18140, "input = \"/dev/video42\"", "");
     let s = d.wait_status("reconnecting", START, |s| {
         s["source"]["state"] == "reconnecting" && !s["source"]["last_error"].is_null()
     });
     let err = s["source"]["last_error"].as_str().unwrap().to_string();
-    assert!(err.contains("/dev/video42") && err.contains("no such device"), "{err}");
+    assert!(
+        err.contains("/dev/video42") && err.contains("no such device"),
+        "{err}"
+    );
     // Still retrying a few seconds later, API up, nothing processed.
     std::thread::sleep(Duration::from_secs(5));
     let s = d.status();

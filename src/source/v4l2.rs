@@ -134,6 +134,8 @@ pub struct V4l2Source {
     pool: FramePool,
     /// Full-size luma before the downscale, when a processing size is set.
     scratch: Vec<u8>,
+    /// The current MJPG frame, copied out of the driver's buffer.
+    jpeg: Vec<u8>,
     process_size: Option<(usize, usize)>,
     /// Extends the driver's 32-bit sequence to 64 bits across wrap-around.
     seq_high: u64,
@@ -212,6 +214,7 @@ impl V4l2Source {
             _device: device,
             pool,
             scratch: Vec::new(),
+            jpeg: Vec::new(),
             process_size,
             seq_high: 0,
             last_sequence: None,
@@ -416,17 +419,25 @@ impl FrameSource for V4l2Source {
             });
         }
         let timestamp = buffer_timestamp(&meta);
+        let mut src = &buf[..used];
+        if self.layout.format == PixelFormat::Mjpg {
+            // Copy the (small) JPEG out before the slow decode: v4l2loopback's writer does
+            // not wait for readers and may refill a buffer the reader still holds.
+            self.jpeg.clear();
+            self.jpeg.extend_from_slice(src);
+            src = &self.jpeg;
+        }
         let (w, h) = (self.layout.width, self.layout.height);
         let frame = match self.process_size {
             None => {
                 let mut out = self.pool.take(w * h);
-                convert::to_luma(&self.layout, &buf[..used], out.as_mut_slice())
+                convert::to_luma(&self.layout, src, out.as_mut_slice())
                     .map_err(|e| corrupt(seq, e))?;
                 Frame::new(out, w, h, w, seq, timestamp)?
             }
             Some((pw, ph)) => {
                 self.scratch.resize(w * h, 0);
-                convert::to_luma(&self.layout, &buf[..used], &mut self.scratch)
+                convert::to_luma(&self.layout, src, &mut self.scratch)
                     .map_err(|e| corrupt(seq, e))?;
                 let mut out = self.pool.take(pw * ph);
                 convert::box_downscale(&self.scratch, w, h, out.as_mut_slice(), pw, ph);

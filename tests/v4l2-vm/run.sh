@@ -123,9 +123,13 @@ if [ ! -s "$initrd" ] || [ "$(cat "$initrd.key" 2>/dev/null)" != "$key" ]; then
 fi
 
 # --- host build: the daemon and the check binary --------------------------------------------
-say "building vigil and the checks (host)"
+# The daemon is tested as it is deployed, a release build (VIGIL_VM_PROFILE=dev for a quicker
+# but slower-running debug build): under emulation a debug pipeline cannot keep up with 25 fps.
+profile=${VIGIL_VM_PROFILE:-release}
+say "building vigil ($profile) and the checks (host)"
 cd "$root"
-cargo build --bin vigil
+cargo build --profile "$profile" --bin vigil
+bindir=$root/target/$([ "$profile" = dev ] && echo debug || echo "$profile")
 checks=$(cargo test --test v4l2_vm --no-run --message-format=json 2>/dev/null |
     grep '"name":"v4l2_vm"' | sed -n 's/.*"executable":"\([^"]*\)".*/\1/p' | tail -1)
 [ -x "$checks" ] || die "could not build tests/v4l2_vm.rs (run: cargo test --test v4l2_vm --no-run)"
@@ -133,24 +137,27 @@ checks=$(cargo test --test v4l2_vm --no-run --message-format=json 2>/dev/null |
 # --- clips for the loopback, converted on the host at native speed ------------------------
 feeds=$cache/feeds
 mkdir -p "$feeds"
-if [ ! -s "$feeds/testsrc-640x480.yuyv" ]; then
-    ffmpeg -v error -y -f lavfi -i testsrc2=size=640x480:rate=30 -t 2 \
-        -pix_fmt yuyv422 -f rawvideo "$feeds/testsrc-640x480.yuyv"
+# SMPTE bars: content for every format and no motion, so the throughput checks measure
+# capture and conversion, not how busy the scene keeps the core.
+src="smptebars=size=640x480:rate=30"
+if [ ! -s "$feeds/bars-640x480.yuyv" ]; then
+    ffmpeg -v error -y -f lavfi -i "$src" -t 2 -pix_fmt yuyv422 -f rawvideo "$feeds/bars-640x480.yuyv"
 fi
-if [ ! -s "$feeds/testsrc-640x480.mjpg" ]; then
-    ffmpeg -v error -y -f lavfi -i testsrc2=size=640x480:rate=30 -t 2 \
-        -pix_fmt yuvj422p -c:v mjpeg -q:v 5 -f mjpeg "$feeds/testsrc-640x480.mjpg"
+if [ ! -s "$feeds/bars-640x480.mjpg" ]; then
+    ffmpeg -v error -y -f lavfi -i "$src" -t 2 -pix_fmt yuvj422p -c:v mjpeg -q:v 5 -f mjpeg \
+        "$feeds/bars-640x480.mjpg"
 fi
 
 # --- boot ------------------------------------------------------------------------------------
 out=$(mktemp -d "${TMPDIR:-/tmp}/vigil-v4l2-vm.XXXXXX")
-trap 'rm -rf "$out"' EXIT
+# The daemon logs and configs of the last run are kept in $cache/last-run.
+trap 'rm -rf "$cache/last-run"; cp -r "$out" "$cache/last-run" 2>/dev/null; rm -rf "$out"' EXIT
 : >"$out/guest.log"
 {
     echo "export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin:${CARGO_HOME:-/root/.cargo}/bin"
     echo "export HOME=/root TERM=dumb RUST_BACKTRACE=1"
     echo "export VIGIL_VM=1 VIGIL_VM_FEEDER=$feeder VIGIL_VM_FEEDS=$feeds VIGIL_VM_OUT=$out"
-    echo "export CARGO_BIN_EXE_vigil=$root/target/debug/vigil"
+    echo "export VIGIL_BIN=$bindir/vigil"
     echo "cd $root"
     printf 'exec %q --ignored --test-threads=1 --nocapture' "$checks"
     printf ' %q' "$@"

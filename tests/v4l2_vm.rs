@@ -448,7 +448,14 @@ fn daemon_reconnects_after_vivid_disconnect() {
             && s["frames"]["processed"].as_u64() > before["frames"]["processed"].as_u64()
     });
     let back = t0.elapsed();
-    let events = d.events();
+    // The status may say streaming a moment before the event is in the ring.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut events = d.events();
+    while !event_types(&events).iter().any(|t| t == "source.restored") && Instant::now() < deadline
+    {
+        std::thread::sleep(Duration::from_millis(100));
+        events = d.events();
+    }
     let types = event_types(&events);
     let lost = types.iter().position(|t| t == "source.lost");
     let restored = types.iter().position(|t| t == "source.restored");

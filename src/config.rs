@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
-use crate::core::{ClassifierModel, CoreConfig};
+use crate::core::{ClassifierModel, CoreConfig, IgnoreMask, parse_pgm_mask};
 use crate::source::v4l2::FormatRequest;
 
 /// The longest wait between two attempts to reopen a failed source (issue 4: "retries at
@@ -29,6 +29,7 @@ pub struct Config {
     pub capture: CaptureConfig,
     pub api: ApiConfig,
     pub classifier: ClassifierConfig,
+    pub mask: MaskConfig,
     pub core: CoreConfig,
 }
 
@@ -138,6 +139,15 @@ impl Default for ApiConfig {
 pub struct ClassifierConfig {
     /// A `classifier.toml` (as `vigil train` writes); empty: the built-in model.
     pub model: String,
+}
+
+/// An ignore mask image, on top of `core.regions.ignore`'s rectangles.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MaskConfig {
+    /// A binary PGM (P5) the size of the processed frame: non-zero pixels are ignored;
+    /// empty: none.
+    pub file: String,
 }
 
 /// A config file that cannot be used: every problem in it, each naming its key path.
@@ -348,6 +358,22 @@ impl Config {
             origin,
             problems: vec![format!("classifier.model: {}", e.to_string().trim_end())],
         })
+    }
+
+    /// The ignore mask `mask.file` names, if any.
+    pub fn ignore_mask(&self) -> Result<Option<IgnoreMask>, ConfigError> {
+        if self.mask.file.is_empty() {
+            return Ok(None);
+        }
+        let path = &self.mask.file;
+        let fail = |why: String| ConfigError {
+            origin: path.clone(),
+            problems: vec![format!("mask.file: {why}")],
+        };
+        let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read {path}: {e}")))?;
+        parse_pgm_mask(&bytes)
+            .map(Some)
+            .map_err(|e| fail(format!("{path}: byte {}: {}", e.offset, e.message)))
     }
 
     /// Key paths whose values differ between `self` and `other` (leaves, dotted).

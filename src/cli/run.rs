@@ -11,7 +11,7 @@ use tokio::sync::watch;
 
 use vigil::api::{self, ApiOptions, AppState};
 use vigil::config::{Config, ConfigError};
-use vigil::core::{ClassifierModel, Core};
+use vigil::core::{ClassifierModel, Core, IgnoreMask};
 use vigil::daemon::{Control, Daemon, SourceSpec};
 
 /// How long shutdown may take in all (the service manager gets an exit within 2 s).
@@ -37,6 +37,7 @@ pub struct Prepared {
     pub source: SourceSpec,
     pub token: Option<String>,
     pub model: ClassifierModel,
+    pub mask: Option<IgnoreMask>,
     pub listen: SocketAddr,
 }
 
@@ -71,15 +72,22 @@ pub fn prepare(
         .classifier_model()
         .map_err(|e| problems.extend(e.problems))
         .ok();
+    let mask = config
+        .ignore_mask()
+        .map_err(|e| problems.extend(e.problems))
+        .ok();
     let listen_addr = config.api.listen.parse::<SocketAddr>().ok();
-    match (spec, model, listen_addr) {
-        (Some(source), Some(model), Some(listen)) if problems.is_empty() => Ok(Prepared {
-            config,
-            source,
-            token,
-            model,
-            listen,
-        }),
+    match (spec, model, mask, listen_addr) {
+        (Some(source), Some(model), Some(mask), Some(listen)) if problems.is_empty() => {
+            Ok(Prepared {
+                config,
+                source,
+                token,
+                model,
+                mask,
+                listen,
+            })
+        }
         _ => Err(ConfigError { origin, problems }),
     }
 }
@@ -111,13 +119,15 @@ async fn serve(prepared: Prepared, args: RunArgs) -> anyhow::Result<ExitCode> {
         source,
         token,
         model,
+        mask,
         listen,
     } = prepared;
     let listener = tokio::net::TcpListener::bind(listen)
         .await
         .with_context(|| format!("cannot listen on {listen}"))?;
     let bound = listener.local_addr().context("listening socket")?;
-    let core = Core::new(config.core.clone(), model);
+    let mut core = Core::new(config.core.clone(), model);
+    core.set_ignore_mask(mask);
     let mut daemon = Daemon::start(&config, source.into_factory(), core, watchdog_interval())?;
     let (stop_tx, stop_rx) = watch::channel(false);
     let app = api::router(AppState {
@@ -165,8 +175,8 @@ async fn serve(prepared: Prepared, args: RunArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// SIGHUP: reread the config file; apply what can change live (the `[core]` section and the
-/// classifier), say which other changes need a restart. A bad file changes nothing.
+/// SIGHUP: reread the config file; apply what can change live (the `[core]` section, the
+/// classifier and the mask), say which other changes need a restart. A bad file changes nothing.
 fn reload(args: &RunArgs, current: &mut Config, daemon: &Daemon) {
     let Some(path) = args.config.as_deref() else {
         tracing::warn!("SIGHUP: no --config file to reload");
@@ -180,21 +190,26 @@ fn reload(args: &RunArgs, current: &mut Config, daemon: &Daemon) {
         }
     };
     let changed = current.changed_keys(&new.config);
-    let (live, restart): (Vec<_>, Vec<_>) = changed
-        .into_iter()
-        .partition(|k| k.starts_with("core.") || k.starts_with("classifier."));
+    let (live, restart): (Vec<_>, Vec<_>) = changed.into_iter().partition(|k| {
+        ["core.", "classifier.", "mask."]
+            .iter()
+            .any(|p| k.starts_with(p))
+    });
     for key in &restart {
         tracing::warn!(key = %key, "SIGHUP: this change needs a restart; kept the running value");
     }
-    // The classifier file may have changed even when its path did not: always reapply.
+    // The classifier and mask files may have changed even when their paths did not:
+    // always reapply.
     let applied = daemon.control(Control::Reconfigure {
         config: new.config.core.clone(),
         model: new.model,
+        mask: new.mask,
     });
     if applied {
         tracing::info!(changed = ?live, "SIGHUP: core and classifier reloaded");
         current.core = new.config.core;
         current.classifier = new.config.classifier;
+        current.mask = new.config.mask;
     } else {
         tracing::error!("SIGHUP: the pipeline did not take the new config (busy); try again");
     }

@@ -11,7 +11,7 @@ use crossbeam_channel::{Receiver, Select};
 use super::capture::{CapturedFrame, StatusMsg};
 use super::events::SourceEvent;
 use super::state::{Counters, Latest, PipelineStats, Shared};
-use crate::core::{ClassifierModel, Core, CoreConfig, Stopwatch};
+use crate::core::{ClassifierModel, Core, CoreConfig, IgnoreMask, Stopwatch};
 use crate::frame::Timestamp;
 
 /// Depth of the control queue (reconfiguration on SIGHUP); a full queue refuses the message
@@ -31,6 +31,7 @@ pub enum Control {
     Reconfigure {
         config: CoreConfig,
         model: ClassifierModel,
+        mask: Option<IgnoreMask>,
     },
 }
 
@@ -195,9 +196,14 @@ impl Pipeline {
 
     fn on_control(&mut self, msg: Control) {
         match msg {
-            Control::Reconfigure { config, model } => {
-                self.core = Core::new(config, model);
-                self.session = 0;
+            Control::Reconfigure {
+                config,
+                model,
+                mask,
+            } => {
+                // Tracks, potential targets and the background survive a reload.
+                self.core.reconfigure(config, model);
+                self.core.set_ignore_mask(mask);
                 tracing::info!("core reconfigured");
             }
         }

@@ -224,8 +224,8 @@ impl Config {
     pub fn validate(&self) -> Vec<String> {
         let mut p = Vec::new();
         let s = &self.source;
-        if s.input.trim().is_empty() {
-            p.push("source.input: must name a device, a .y4m file or synthetic[:SCENE]".into());
+        if let Err(e) = crate::daemon::SourceSpec::parse(&s.input, s) {
+            p.push(format!("source.input: {e}"));
         }
         for (key, v) in [("source.width", s.width), ("source.height", s.height)] {
             if v == 0 || v > 8192 {

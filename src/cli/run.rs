@@ -60,9 +60,8 @@ pub fn prepare(
         config.api.listen = l.to_string();
     }
     let mut problems = config.validate();
-    let spec = SourceSpec::parse(&config.source.input, &config.source)
-        .map_err(|e| problems.push(format!("source.input: {e}")))
-        .ok();
+    // validate() reports a bad source.input; here only the parsed form is wanted.
+    let spec = SourceSpec::parse(&config.source.input, &config.source).ok();
     let token = config
         .api_token()
         .map_err(|e| problems.extend(e.problems))

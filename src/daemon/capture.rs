@@ -43,6 +43,8 @@ pub enum StatusMsg {
     Restored {
         info: SourceInfo,
         downtime: Duration,
+        /// The daemon's sequence number of the first frame from the reopened source.
+        first_seq: u64,
         time: SystemTime,
     },
 }
@@ -103,6 +105,7 @@ impl Capture {
                 self.tell(StatusMsg::Restored {
                     info,
                     downtime: at.elapsed(),
+                    first_seq: next_seq,
                     time: SystemTime::now(),
                 });
             }

@@ -38,6 +38,8 @@ pub enum SourceEvent {
         input: String,
         /// How long it was gone.
         downtime_ms: u64,
+        /// Frames from this `frame_seq` on come from the reopened source.
+        first_frame_seq: u64,
         format: String,
         width: usize,
         height: usize,
@@ -45,10 +47,16 @@ pub enum SourceEvent {
 }
 
 impl SourceEvent {
-    pub fn restored(input: &str, downtime_ms: u64, info: &SourceInfo) -> SourceEvent {
+    pub fn restored(
+        input: &str,
+        downtime_ms: u64,
+        first_frame_seq: u64,
+        info: &SourceInfo,
+    ) -> SourceEvent {
         SourceEvent::Restored {
             input: input.to_string(),
             downtime_ms,
+            first_frame_seq,
             format: info.format.clone(),
             width: info.width,
             height: info.height,

@@ -1,6 +1,6 @@
 //! A source with injected faults, to exercise the daemon's reconnect path without
 //! unplugging a camera: `faulty:PLAN:INNER`, e.g.
-//! `faulty:error@30,stall@60+2500,disconnect@90+1500:synthetic:crossing`.
+//! `faulty:error@30,stall@60+2500,disconnect@90+1500:synthetic:car-crossing`.
 //!
 //! PLAN is a comma-separated list of faults, each at a count of frames delivered (counted
 //! across reopens, so every fault fires once):

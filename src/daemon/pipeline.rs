@@ -186,9 +186,11 @@ impl Pipeline {
             StatusMsg::Restored {
                 info,
                 downtime,
+                first_seq,
                 time,
             } => {
-                let event = SourceEvent::restored(&input, downtime.as_millis() as u64, &info);
+                let downtime_ms = downtime.as_millis() as u64;
+                let event = SourceEvent::restored(&input, downtime_ms, first_seq, &info);
                 self.shared.events.publish_source(&event, time);
             }
         }

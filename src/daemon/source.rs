@@ -55,6 +55,13 @@ impl SourceSpec {
                 .strip_prefix("synthetic:")
                 .filter(|s| !s.is_empty())
                 .unwrap_or(DEFAULT_SCENE);
+            if crate::synth::scene_info(scene).is_none() {
+                let names: Vec<_> = crate::synth::scene_names().collect();
+                return Err(format!(
+                    "no synthetic scene {scene:?} (scenes: {})",
+                    names.join(", ")
+                ));
+            }
             return Ok(SourceSpec::Synthetic(SyntheticSpec {
                 scene: scene.to_string(),
                 seed: config.seed,
@@ -156,15 +163,16 @@ mod tests {
             Ok(SourceSpec::Synthetic(s)) if s.scene == DEFAULT_SCENE && s.realtime && s.looping
         ));
         assert!(matches!(
-            SourceSpec::parse("synthetic:crossing", &c),
-            Ok(SourceSpec::Synthetic(s)) if s.scene == "crossing"
+            SourceSpec::parse("synthetic:car-crossing", &c),
+            Ok(SourceSpec::Synthetic(s)) if s.scene == "car-crossing"
         ));
-        let f = SourceSpec::parse("faulty:error@3,stall@5+100:synthetic:crossing", &c).unwrap();
+        let f = SourceSpec::parse("faulty:error@3,stall@5+100:synthetic:car-crossing", &c).unwrap();
         assert_eq!(
             describe(&f),
-            "faulty:error@3,stall@5+100:synthetic:crossing"
+            "faulty:error@3,stall@5+100:synthetic:car-crossing"
         );
         assert!(SourceSpec::parse("camera", &c).is_err());
+        assert!(SourceSpec::parse("synthetic:nowhere", &c).is_err());
         assert!(SourceSpec::parse("faulty:boom@1:synthetic", &c).is_err());
     }
 }

@@ -1,10 +1,190 @@
-//! `vigil replay`.
+//! `vigil replay`: runs the vision core over every frame of a Y4M clip (or standard input),
+//! writing MOTChallenge rows, events as JSON lines and per-stage times.
 
+use std::fs;
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+
+use vigil::core::{ClassifierModel, Core, CoreConfig, CoreOutput, Mode, StageTimes, Stopwatch, parse_pgm_mask};
+use vigil::mot::{MotBox, PredRow, write_pred_row};
+use vigil::source::FrameSource;
+use vigil::source::y4m::{Y4mOptions, Y4mSource};
 
 #[derive(clap::Args)]
-pub struct ReplayArgs {}
+pub struct ReplayArgs {
+    /// Y4M clip to run, or `-` for standard input.
+    pub input: PathBuf,
+    /// TOML file whose `[core]` section configures the core (and `[classifier] file`
+    /// names class models); other sections are left to the daemon.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Write tracker output in MOTChallenge form: frame,id,left,top,width,height,conf,class,-1,-1.
+    #[arg(long)]
+    pub mot: Option<PathBuf>,
+    /// Write events as JSON lines.
+    #[arg(long)]
+    pub events: Option<PathBuf>,
+    /// Print frames, frames per second and time per stage.
+    #[arg(long)]
+    pub stats: bool,
+}
 
-pub fn run(_args: ReplayArgs) -> anyhow::Result<ExitCode> {
-    anyhow::bail!("`vigil replay` is not built yet")
+/// The wall clock, for stage times.
+pub struct MonotonicClock(Instant);
+
+impl Stopwatch for MonotonicClock {
+    fn now_ns(&self) -> u64 {
+        self.0.elapsed().as_nanos() as u64
+    }
+}
+
+/// What replay reads from a config file: the core's parameters, class models and an
+/// optional PGM ignore mask.
+pub struct ReplaySetup {
+    pub config: CoreConfig,
+    pub model: ClassifierModel,
+    pub mask: Option<vigil::core::IgnoreMask>,
+}
+
+/// Reads `[core]` and `[classifier]` (keys `file`, class models relative to the config
+/// file, and `mask_file`, a PGM ignore mask) from `path`; other sections are ignored.
+/// Without a file, the defaults and the built-in model of the default mode.
+pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
+    let Some(path) = path else {
+        return Ok(ReplaySetup {
+            config: CoreConfig::default(),
+            model: ClassifierModel::builtin(),
+            mask: None,
+        });
+    };
+    let name = path.display();
+    let text = fs::read_to_string(path).with_context(|| format!("cannot read config {name}"))?;
+    let doc: toml::Value = toml::from_str(&text).with_context(|| format!("config {name} is not valid TOML"))?;
+    let mut errs = Vec::new();
+    let config = match doc.get("core") {
+        Some(v) => CoreConfig::from_toml_value(v).unwrap_or_else(|e| {
+            errs.extend(e);
+            CoreConfig::default()
+        }),
+        None => CoreConfig::default(),
+    };
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut model = None;
+    let mut mask = None;
+    if let Some(c) = doc.get("classifier") {
+        let Some(t) = c.as_table() else {
+            bail!("config {name}: classifier: must be a table");
+        };
+        for (k, v) in t {
+            match (k.as_str(), v.as_str()) {
+                ("file", Some(f)) => {
+                    let p = dir.join(f);
+                    let text = fs::read_to_string(&p).with_context(|| format!("cannot read classifier {}", p.display()))?;
+                    model = Some(ClassifierModel::from_toml_str(&text).with_context(|| format!("classifier {}", p.display()))?);
+                }
+                ("mask_file", Some(f)) => {
+                    let p = dir.join(f);
+                    let bytes = fs::read(&p).with_context(|| format!("cannot read mask {}", p.display()))?;
+                    mask = Some(parse_pgm_mask(&bytes).with_context(|| format!("mask {}", p.display()))?);
+                }
+                ("file" | "mask_file", None) => errs.push(format!("classifier.{k}: must be a file name")),
+                _ => errs.push(format!("classifier.{k}: unknown key")),
+            }
+        }
+    }
+    if !errs.is_empty() {
+        bail!("config {name}:\n  {}", errs.join("\n  "));
+    }
+    let model = model.unwrap_or_else(|| match config.mode {
+        Mode::Paper => ClassifierModel::builtin_paper(),
+        Mode::Vigil => ClassifierModel::builtin(),
+    });
+    Ok(ReplaySetup { config, model, mask })
+}
+
+/// Appends one MOT row per reported target of `out` (frame numbers 1-based).
+pub fn push_mot_rows(text: &mut String, out: &CoreOutput) {
+    let frame = out.stats.seq + 1;
+    for t in &out.targets {
+        write_pred_row(
+            text,
+            &PredRow {
+                frame,
+                id: t.id,
+                bbox: MotBox {
+                    left: f64::from(t.bbox.left),
+                    top: f64::from(t.bbox.top),
+                    width: f64::from(t.bbox.width),
+                    height: f64::from(t.bbox.height),
+                },
+                conf: f64::from(t.confidence),
+                class: t.class.mot_class(),
+            },
+        );
+    }
+}
+
+fn create(path: &Path) -> anyhow::Result<BufWriter<fs::File>> {
+    Ok(BufWriter::new(fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?))
+}
+
+pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
+    let setup = load_setup(args.config.as_deref())?;
+    let mut source = Y4mSource::open(&args.input, Y4mOptions::default())?;
+    let mut core = Core::new(setup.config, setup.model);
+    core.set_ignore_mask(setup.mask);
+    let mut mot = args.mot.as_deref().map(create).transpose()?;
+    let mut events = args.events.as_deref().map(create).transpose()?;
+    let clock = MonotonicClock(Instant::now());
+    let started = Instant::now();
+    let mut frames = 0u64;
+    let mut sum = StageTimes::default();
+    let mut line = String::new();
+    while let Some(frame) = source.next_frame()? {
+        let out = core.process(&frame, &clock).with_context(|| format!("{}: frame {}", args.input.display(), frame.seq() + 1))?;
+        frames += 1;
+        let t = out.stats.times;
+        sum.difference_ns += t.difference_ns;
+        sum.regions_ns += t.regions_ns;
+        sum.classify_ns += t.classify_ns;
+        sum.track_ns += t.track_ns;
+        sum.total_ns += t.total_ns;
+        if let Some(w) = mot.as_mut() {
+            line.clear();
+            push_mot_rows(&mut line, out);
+            w.write_all(line.as_bytes())?;
+        }
+        if let Some(w) = events.as_mut() {
+            for e in &out.events {
+                serde_json::to_writer(&mut *w, e)?;
+                w.write_all(b"\n")?;
+            }
+        }
+    }
+    if let Some(mut w) = mot {
+        w.flush()?;
+    }
+    if let Some(mut w) = events {
+        w.flush()?;
+    }
+    if args.stats {
+        let secs = started.elapsed().as_secs_f64();
+        let per = |ns: u64| ns as f64 / frames.max(1) as f64 / 1e3;
+        println!("frames: {frames}");
+        println!("wall: {secs:.3} s, {:.1} frames/s (including decoding)", frames as f64 / secs.max(1e-9));
+        println!(
+            "core: {:.1} frames/s; per frame: difference {:.1} us, regions {:.1} us, track {:.1} us, classify {:.1} us, total {:.1} us",
+            1e6 / per(sum.total_ns).max(1e-9),
+            per(sum.difference_ns),
+            per(sum.regions_ns),
+            per(sum.track_ns),
+            per(sum.classify_ns),
+            per(sum.total_ns)
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }

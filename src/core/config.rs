@@ -431,3 +431,64 @@ mod tests {
         assert!(errs[2].starts_with("tracking.alpha: "));
     }
 }
+
+/// Keys of `value` that `reference` (a default config serialised to TOML) does not have,
+/// as dotted paths under `prefix`. Arrays of tables are checked element by element
+/// against `element`, when given.
+pub fn unknown_keys(value: &toml::Value, reference: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+    let (Some(v), Some(r)) = (value.as_table(), reference.as_table()) else {
+        return;
+    };
+    for (k, sub) in v {
+        let path = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match r.get(k) {
+            None => out.push(format!("{path}: unknown key")),
+            Some(rsub) => unknown_keys(sub, rsub, &path, out),
+        }
+    }
+}
+
+impl CoreConfig {
+    /// Reads the `[core]` table: every unknown key (named by its path, e.g.
+    /// `core.tracking.alfa`), every type error and every invalid value, all at once.
+    pub fn from_toml_value(value: &toml::Value) -> Result<Self, Vec<String>> {
+        let reference = toml::Value::try_from(CoreConfig::default()).unwrap_or(toml::Value::Boolean(false));
+        let mut errs = Vec::new();
+        unknown_keys(value, &reference, "core", &mut errs);
+        if !errs.is_empty() {
+            return Err(errs);
+        }
+        let config: CoreConfig = value.clone().try_into().map_err(|e: toml::de::Error| vec![format!("core: {}", e.message())])?;
+        let bad: Vec<String> = config.validate().into_iter().map(|e| format!("core.{e}")).collect();
+        if bad.is_empty() { Ok(config) } else { Err(bad) }
+    }
+}
+
+#[cfg(test)]
+mod load_tests {
+    use super::*;
+
+    #[test]
+    fn unknown_keys_are_named_by_path() {
+        let v: toml::Value = toml::from_str("mode = \"paper\"\nfoo = 1\n[tracking]\nalfa = 0.2\n").unwrap();
+        let errs = CoreConfig::from_toml_value(&v).unwrap_err();
+        assert_eq!(errs, vec!["core.foo: unknown key", "core.tracking.alfa: unknown key"]);
+    }
+
+    #[test]
+    fn bad_values_are_all_listed() {
+        let v: toml::Value = toml::from_str("[tracking]\nalpha = 3.0\nncc_min = 5.0\n").unwrap();
+        let errs = CoreConfig::from_toml_value(&v).unwrap_err();
+        assert_eq!(errs.len(), 2, "{errs:?}");
+        assert!(errs[0].starts_with("core.tracking.alpha"));
+        let v: toml::Value = toml::from_str("mode = \"fast\"\n").unwrap();
+        let errs = CoreConfig::from_toml_value(&v).unwrap_err();
+        assert!(errs[0].contains("fast"), "{errs:?}");
+        let v: toml::Value = toml::from_str("mode = \"paper\"\n").unwrap();
+        assert_eq!(CoreConfig::from_toml_value(&v).unwrap().mode, Mode::Paper);
+    }
+}

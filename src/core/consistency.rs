@@ -50,9 +50,13 @@ pub struct Potential {
 }
 
 impl Potential {
-    pub fn new(region: Region, features: Features, class: TargetClass, seq: u64) -> Self {
+    /// A new potential target; `class` is ID(x) of its region, `None` when the region
+    /// cannot vote (it is cut by the image border).
+    pub fn new(region: Region, features: Features, class: Option<TargetClass>, seq: u64) -> Self {
         let mut hist = [0; 3];
-        hist[class_slot(class)] = 1;
+        if let Some(c) = class {
+            hist[class_slot(c)] = 1;
+        }
         Potential {
             region,
             features,
@@ -66,11 +70,13 @@ impl Potential {
     }
 
     /// The potential target persisted into `region`.
-    pub fn extend(&mut self, region: Region, features: Features, class: TargetClass) {
+    pub fn extend(&mut self, region: Region, features: Features, class: Option<TargetClass>) {
         self.velocity = (region.cx - self.region.cx, region.cy - self.region.cy);
         self.region = region;
         self.features = features;
-        self.hist[class_slot(class)] += 1;
+        if let Some(c) = class {
+            self.hist[class_slot(c)] += 1;
+        }
         self.age += 1;
         let d = ((region.cx - self.start.0).powi(2) + (region.cy - self.start.1).powi(2)).sqrt();
         self.travel = self.travel.max(d);

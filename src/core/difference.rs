@@ -138,37 +138,50 @@ pub struct BackgroundStep {
     pub rate: i32,
 }
 
-/// One frame of vigil's detector (Collins et al. 2000): a pixel is *moving* when it differs
-/// from both of the two previous frames (three-frame differencing: only the object's
-/// current position, not where it has just been); the motion image is the background
-/// difference `|I - B - offset| >= T_b`, which recovers the whole object; the background
-/// learns `B += rate (I - B)` at pixels neither moving nor `frozen` (inside tracked boxes).
-#[allow(clippy::too_many_arguments)]
-pub fn three_frame_background(
+/// One frame of vigil's detector (Collins et al. 2000), first half: a pixel is *moving*
+/// when it differs from both of the two previous frames (three-frame differencing: only
+/// the object's current position, not where it has just been); the motion image is the
+/// background difference `|I - B - offset| >= T_b`, which recovers the whole object.
+pub fn three_frame_foreground(
     cur: &[u8],
     prev1: &[u8],
     prev2: &[u8],
-    frozen: &[u8],
-    bg: &mut [u16],
+    bg: &[u16],
     motion: &mut [u8],
+    moving: &mut [u8],
     step: BackgroundStep,
 ) {
     let n = cur.len();
-    let (prev1, prev2, frozen, bg, motion) = (
-        &prev1[..n],
-        &prev2[..n],
-        &frozen[..n],
-        &mut bg[..n],
-        &mut motion[..n],
-    );
+    let (prev1, prev2, bg, motion, moving) = (&prev1[..n], &prev2[..n], &bg[..n], &mut motion[..n], &mut moving[..n]);
     for i in 0..n {
         let c = cur[i];
-        let moving = (c.abs_diff(prev1[i]) >= step.level) & (c.abs_diff(prev2[i]) >= step.level);
-        let b = i32::from(bg[i]);
-        let d = (i32::from(c) << 8) - b;
+        moving[i] = u8::from(c.abs_diff(prev1[i]) >= step.level) & u8::from(c.abs_diff(prev2[i]) >= step.level);
+        let d = (i32::from(c) << 8) - i32::from(bg[i]);
         motion[i] = u8::from((d - step.offset).abs() >= step.fg_level);
-        let learn = i32::from(!moving & (frozen[i] == 0));
-        bg[i] = (b + ((d * step.rate) >> 12) * learn) as u16;
+    }
+}
+
+/// What the background may learn at a pixel, from the `protect` image.
+pub const LEARN: u8 = 0;
+/// A foreground region with motion in it: a target, not learnt.
+pub const PROTECT: u8 = 1;
+/// A foreground region with no motion in it and no track on it: a ghost (where a target
+/// stood when the background was learnt), learnt at once.
+pub const GHOST: u8 = 2;
+
+/// Second half: the background learns `B += rate (I - B)` at pixels that are not moving,
+/// not `frozen` (tracked targets) and not `PROTECT`ed; `GHOST` pixels learn at `ghost_rate`.
+/// Rates are * 4096.
+pub fn learn_background(cur: &[u8], moving: &[u8], frozen: &[u8], protect: &[u8], bg: &mut [u16], rate: i32, ghost_rate: i32) {
+    let n = cur.len();
+    let (moving, frozen, protect, bg) = (&moving[..n], &frozen[..n], &protect[..n], &mut bg[..n]);
+    for i in 0..n {
+        let b = i32::from(bg[i]);
+        let d = (i32::from(cur[i]) << 8) - b;
+        let p = protect[i];
+        let r = if p == GHOST { ghost_rate } else { rate };
+        let learn = i32::from((moving[i] == 0) & (frozen[i] == 0) & (p != PROTECT));
+        bg[i] = (b + ((d * r) >> 12) * learn) as u16;
     }
 }
 
@@ -238,25 +251,30 @@ mod tests {
     #[test]
     fn background_keeps_moving_and_frozen_pixels() {
         // Pixel 0 static, 1 moving (differs from both previous frames), 2 frozen, 3 static
-        // but far from the background.
-        let cur = [100u8, 200, 100, 180];
-        let p1 = [100u8, 100, 100, 180];
-        let p2 = [100u8, 50, 100, 180];
-        let frozen = [0u8, 0, 1, 0];
-        let mut bg = [90u16 << 8, 100 << 8, 90 << 8, 100 << 8];
-        let mut m = [0u8; 4];
+        // but far from the background, 4 protected, 5 a ghost.
+        let cur = [100u8, 200, 100, 180, 180, 180];
+        let p1 = [100u8, 100, 100, 180, 180, 180];
+        let p2 = [100u8, 50, 100, 180, 180, 180];
+        let frozen = [0u8, 0, 1, 0, 0, 0];
+        let protect = [LEARN, LEARN, LEARN, LEARN, PROTECT, GHOST];
+        let mut bg = [90u16 << 8, 100 << 8, 90 << 8, 100 << 8, 100 << 8, 100 << 8];
+        let (mut m, mut mv) = ([0u8; 6], [0u8; 6]);
         let step = BackgroundStep {
             level: 10,
             fg_level: 20 << 8,
             offset: 0,
             rate: 2048,
         };
-        three_frame_background(&cur, &p1, &p2, &frozen, &mut bg, &mut m, step);
-        assert_eq!(m, [0, 1, 0, 1]);
+        three_frame_foreground(&cur, &p1, &p2, &bg, &mut m, &mut mv, step);
+        assert_eq!(m, [0, 1, 0, 1, 1, 1]);
+        assert_eq!(mv, [0, 1, 0, 0, 0, 0]);
+        learn_background(&cur, &mv, &frozen, &protect, &mut bg, 2048, 4096);
         assert_eq!(bg[0], 95 << 8, "learns half way");
         assert_eq!(bg[1], 100 << 8, "moving pixel not learnt");
         assert_eq!(bg[2], 90 << 8, "frozen pixel not learnt");
         assert_eq!(bg[3], 140 << 8);
+        assert_eq!(bg[4], 100 << 8, "protected pixel not learnt");
+        assert_eq!(bg[5], 180 << 8, "ghost learnt at once");
     }
 
     #[test]

@@ -72,6 +72,9 @@ pub enum CoreError {
 const NOISE_ROW_STEP: usize = 4;
 /// Rows sampled for the global brightness offset.
 const OFFSET_ROW_STEP: usize = 8;
+/// Learning rate of ghost regions (* 4096): half a frame's worth, so a ghost is gone in a
+/// few frames.
+const GHOST_RATE: i32 = 2048;
 
 /// Per-frame images, all `width * height`, owned and reused.
 #[derive(Default)]
@@ -84,9 +87,15 @@ struct Buffers {
     /// Previous frames available (0, 1 or 2).
     history: usize,
     motion: Vec<u8>,
+    /// Pixels moving by three-frame differencing (vigil mode).
+    moving: Vec<u8>,
+    /// Regions' learning classes for the background (vigil mode), 0 between frames.
+    protect: Vec<u8>,
     scratch: Vec<u8>,
     background: Vec<u16>,
     background_ready: bool,
+    /// Frames the background has learnt since it was (re)started.
+    background_frames: u32,
     /// 1 where the background must not learn (tracked targets' boxes).
     frozen: Vec<u8>,
     frozen_rects: Vec<(usize, usize, usize, usize)>,
@@ -105,6 +114,8 @@ pub struct Core {
     regions: Vec<Region>,
     features: Vec<Features>,
     classes: Vec<TargetClass>,
+    /// ID(x) of each region where it may vote in a class histogram.
+    votes: Vec<Option<TargetClass>>,
     /// Tracks explaining each region this frame.
     claims: Vec<u8>,
     potentials: Vec<Potential>,
@@ -112,6 +123,8 @@ pub struct Core {
     tracks: Vec<Track>,
     next_id: u64,
     sigma: Option<f32>,
+    /// This frame's background learning rate (* 4096).
+    learn_rate: i32,
     noise_hist: Box<[u32; 256]>,
     offset_hist: Box<[u32; 512]>,
     matches: Vec<u32>,
@@ -131,12 +144,14 @@ impl Core {
             regions: Vec::new(),
             features: Vec::new(),
             classes: Vec::new(),
+            votes: Vec::new(),
             claims: Vec::new(),
             potentials: Vec::new(),
             next_potentials: Vec::new(),
             tracks: Vec::new(),
             next_id: 1,
             sigma: None,
+            learn_rate: 0,
             noise_hist: Box::new([0; 256]),
             offset_hist: Box::new([0; 512]),
             matches: Vec::new(),
@@ -282,6 +297,8 @@ impl Core {
             &mut b.prev1,
             &mut b.prev2,
             &mut b.motion,
+            &mut b.moving,
+            &mut b.protect,
             &mut b.scratch,
             &mut b.frozen,
         ] {
@@ -319,6 +336,7 @@ impl Core {
         if !b.background_ready {
             difference::init_background(&b.cur, &mut b.background);
             b.background_ready = true;
+            b.background_frames = 1;
         }
         if b.history == 0 {
             b.motion.fill(0);
@@ -353,6 +371,7 @@ impl Core {
                 target: None,
             });
             difference::reset_background(&b.cur, &mut b.background);
+            b.background_frames = 1;
             b.motion.fill(0);
             return false;
         }
@@ -382,19 +401,24 @@ impl Core {
                     0.0
                 };
                 let prev2 = if b.history >= 2 { &b.prev2 } else { &b.prev1 };
+                // A fresh background is the running mean of the frames so far, so targets
+                // present in the first frame leave ghosts for a few frames, not for 1/rate.
+                b.background_frames = b.background_frames.saturating_add(1);
+                let rate = bc.learning_rate.max(1.0 / b.background_frames as f32);
                 let step = BackgroundStep {
                     level,
                     fg_level: (tb * difference::BG_ONE as f32) as i32,
                     offset: (offset * difference::BG_ONE as f32) as i32,
-                    rate: (bc.learning_rate * 4096.0).round().max(1.0) as i32,
+                    rate: (rate * 4096.0).round().max(1.0) as i32,
                 };
-                difference::three_frame_background(
+                self.learn_rate = step.rate;
+                difference::three_frame_foreground(
                     &b.cur,
                     &b.prev1,
                     prev2,
-                    &b.frozen,
-                    &mut b.background,
+                    &b.background,
                     &mut b.motion,
+                    &mut b.moving,
                     step,
                 );
             }
@@ -412,6 +436,7 @@ impl Core {
         self.regions.clear();
         self.features.clear();
         self.classes.clear();
+        self.votes.clear();
         let b = &mut self.buf;
         if !ran {
             return;
@@ -425,16 +450,55 @@ impl Core {
             rc.close_iterations,
         );
         self.output.stats.motion_pixels = b.motion.iter().map(|&m| u32::from(m)).sum();
+        let vigil = self.config.mode == Mode::Vigil;
+        let support = vigil.then_some(&b.moving[..]);
         self.labeller
-            .label(&b.motion, b.width, rc.min_area, &mut self.regions);
+            .label(&b.motion, b.width, rc.min_area, support, &mut self.regions);
+        if vigil {
+            self.learn_background();
+        }
+        let b = &self.buf;
         let frame_pixels = b.width * b.height;
+        let (w, h) = (b.width as u32, b.height as u32);
         for r in &self.regions {
             let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), frame_pixels);
+            let class = self.model.classify(&f);
             self.features.push(f);
-            self.classes.push(self.model.classify(&f));
+            self.classes.push(class);
+            // A region cut by the image border has the shape of neither class (a car half
+            // in view stands like a person): in vigil mode it does not vote.
+            let cut = r.x0 == 0 || r.y0 == 0 || r.x1 >= w || r.y1 >= h;
+            self.votes.push(if vigil && cut { None } else { Some(class) });
         }
         self.claims.clear();
         self.claims.resize(self.regions.len(), 0);
+    }
+
+    /// The background learns this frame (vigil mode; Collins et al. 2000): not where
+    /// pixels move, not in regions with motion in them (the whole target, not just its
+    /// moving edges), not in tracked targets' boxes; ghost regions (foreground without
+    /// motion, no track on them) at once.
+    fn learn_background(&mut self) {
+        let b = &mut self.buf;
+        let regions = &self.regions;
+        self.labeller.paint(&mut b.protect, b.width, |i| {
+            let r = &regions[i];
+            if r.support >= (r.area / 50).max(3) {
+                difference::PROTECT
+            } else {
+                difference::GHOST
+            }
+        });
+        difference::learn_background(
+            &b.cur,
+            &b.moving,
+            &b.frozen,
+            &b.protect,
+            &mut b.background,
+            self.learn_rate,
+            GHOST_RATE,
+        );
+        self.labeller.unpaint(&mut b.protect, b.width);
     }
 
     fn planes(&self) -> Planes<'_> {
@@ -471,7 +535,7 @@ impl Core {
                 width: w,
                 height: h,
             };
-            let class_of = m.region.filter(|_| !shared).map(|r| self.classes[r]);
+            let class_of = m.region.filter(|_| !shared).and_then(|r| self.votes[r]);
             let region = m.region.map(|r| self.regions[r]);
             let ev = self.tracks[i].apply(planes, m, region, shared, class_of, &tc, vigil);
             let t = &self.tracks[i];
@@ -552,7 +616,7 @@ impl Core {
             if j != u32::MAX {
                 let j = j as usize;
                 let mut p = p;
-                p.extend(self.regions[j], self.features[j], self.classes[j]);
+                p.extend(self.regions[j], self.features[j], self.votes[j]);
                 self.claims[j] = 1;
                 self.next_potentials.push(p);
             }
@@ -563,7 +627,7 @@ impl Core {
                 self.next_potentials.push(Potential::new(
                     self.regions[j],
                     self.features[j],
-                    self.classes[j],
+                    self.votes[j],
                     seq,
                 ));
             }
@@ -575,7 +639,9 @@ impl Core {
         while k < self.potentials.len() {
             let p = &self.potentials[k];
             let (class, share) = histogram_peak(&p.hist);
-            if p.age >= t_class && class != TargetClass::Other && p.travel >= min_travel {
+            let votes: u32 = p.hist.iter().sum();
+            let ready = p.age >= t_class && votes >= t_class.div_ceil(2);
+            if ready && class != TargetClass::Other && p.travel >= min_travel {
                 let p = self.potentials.swap_remove(k);
                 self.promote(p, class, share, seq);
             } else {

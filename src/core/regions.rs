@@ -19,6 +19,9 @@ pub struct Region {
     pub perimeter: u32,
     pub cx: f32,
     pub cy: f32,
+    /// Pixels of the region set in the support image given to [`Labeller::label`]
+    /// (vigil mode: pixels moving by three-frame differencing).
+    pub support: u32,
 }
 
 impl Region {
@@ -43,6 +46,7 @@ struct Run {
     x1: u32,
     /// 2 + 2L less 2 per pixel shared with the row above.
     edges: i32,
+    support: u32,
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -55,6 +59,9 @@ struct Acc {
     sum_x2: u64,
     sum_y: u64,
     edges: i64,
+    support: u64,
+    /// Index in the output, or `u32::MAX` when below the minimum area.
+    out: u32,
 }
 
 /// Reusable buffers for labelling (no allocation once they have grown).
@@ -63,7 +70,7 @@ pub struct Labeller {
     runs: Vec<Run>,
     parent: Vec<u32>,
     acc: Vec<Acc>,
-    /// Accumulator index of each root run.
+    /// Accumulator index of each run.
     slot: Vec<u32>,
 }
 
@@ -116,7 +123,8 @@ fn next_clear(row: &[u8], mut x: usize) -> usize {
 impl Labeller {
     /// The 8-connected components of `img` (`width` wide, 0 = clear) with at least
     /// `min_area` pixels, into `out` (cleared first), in raster order of their first pixel.
-    pub fn label(&mut self, img: &[u8], width: usize, min_area: u32, out: &mut Vec<Region>) {
+    /// With `support`, each region counts its pixels set there too.
+    pub fn label(&mut self, img: &[u8], width: usize, min_area: u32, support: Option<&[u8]>, out: &mut Vec<Region>) {
         out.clear();
         self.runs.clear();
         self.parent.clear();
@@ -145,11 +153,15 @@ impl Labeller {
                     union(&mut self.parent, me, q as u32);
                     q += 1;
                 }
+                let support = support.map_or(0, |s| {
+                    s[y * width + x..y * width + end].iter().map(|&v| u32::from(v != 0)).sum()
+                });
                 self.runs.push(Run {
                     y: y as u32,
                     x0: x as u32,
                     x1: end as u32,
                     edges,
+                    support,
                 });
                 x = next_set(row, end);
             }
@@ -178,7 +190,9 @@ impl Labeller {
                     ..Acc::default()
                 });
             }
-            let a = &mut self.acc[self.slot[root] as usize];
+            let k = self.slot[root];
+            self.slot[i] = k;
+            let a = &mut self.acc[k as usize];
             let len = u64::from(r.x1 - r.x0);
             a.x0 = a.x0.min(r.x0);
             a.x1 = a.x1.max(r.x1);
@@ -188,9 +202,12 @@ impl Labeller {
             a.sum_x2 += (u64::from(r.x0) + u64::from(r.x1) - 1) * len;
             a.sum_y += u64::from(r.y) * len;
             a.edges += i64::from(r.edges);
+            a.support += u64::from(r.support);
         }
-        for a in &self.acc {
+        for a in &mut self.acc {
+            a.out = u32::MAX;
             if a.area >= u64::from(min_area) {
+                a.out = out.len() as u32;
                 out.push(Region {
                     x0: a.x0,
                     y0: a.y0,
@@ -200,7 +217,35 @@ impl Labeller {
                     perimeter: a.edges.max(0) as u32,
                     cx: (a.sum_x2 as f64 / (2.0 * a.area as f64)) as f32,
                     cy: (a.sum_y as f64 / a.area as f64) as f32,
+                    support: a.support as u32,
                 });
+            }
+        }
+    }
+
+    /// Paints the pixels of every output region of the last [`Labeller::label`] with
+    /// `value(region index)` (0 leaves a region's pixels alone).
+    pub fn paint(&self, img: &mut [u8], width: usize, value: impl Fn(usize) -> u8) {
+        for (r, &k) in self.runs.iter().zip(&self.slot) {
+            let o = self.acc[k as usize].out;
+            if o == u32::MAX {
+                continue;
+            }
+            let v = value(o as usize);
+            if v != 0 {
+                let y = r.y as usize;
+                img[y * width + r.x0 as usize..y * width + r.x1 as usize].fill(v);
+            }
+        }
+    }
+
+    /// Clears the pixels of every region painted by [`Labeller::paint`] (all output
+    /// regions) back to 0.
+    pub fn unpaint(&self, img: &mut [u8], width: usize) {
+        for (r, &k) in self.runs.iter().zip(&self.slot) {
+            if self.acc[k as usize].out != u32::MAX {
+                let y = r.y as usize;
+                img[y * width + r.x0 as usize..y * width + r.x1 as usize].fill(0);
             }
         }
     }
@@ -213,7 +258,8 @@ mod tests {
     fn regions(img: &[u8], w: usize, min_area: u32) -> Vec<Region> {
         let mut l = Labeller::default();
         let mut out = Vec::new();
-        l.label(img, w, min_area, &mut out);
+        l.label(img, w, min_area, Some(img), &mut out);
+        assert!(out.iter().all(|r| r.support == r.area));
         out
     }
 
@@ -239,6 +285,21 @@ mod tests {
         assert!((r[1].cx - 4.0).abs() < 1e-6 && (r[1].cy - 1.5).abs() < 1e-6);
         assert_eq!((r[2].area, r[2].perimeter, r[2].cx), (3, 8, 1.0));
         assert_eq!(regions(&img, 6, 3).len(), 2);
+    }
+
+    #[test]
+    fn paint_and_unpaint_regions() {
+        let img = [1u8, 0, 1, 1, 0, 0, 0, 1];
+        let mut l = Labeller::default();
+        let mut out = Vec::new();
+        l.label(&img, 4, 2, None, &mut out);
+        assert_eq!(out.len(), 1, "the lone pixel is below the minimum area");
+        assert_eq!(out[0].support, 0);
+        let mut canvas = [0u8; 8];
+        l.paint(&mut canvas, 4, |i| i as u8 + 5);
+        assert_eq!(canvas, [0, 0, 5, 5, 0, 0, 0, 5]);
+        l.unpaint(&mut canvas, 4);
+        assert_eq!(canvas, [0; 8]);
     }
 
     #[test]

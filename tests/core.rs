@@ -1,0 +1,166 @@
+//! The vision core on small moving-shape scenes: detection, classification, tracking
+//! through a stop, the global change guard, masks, reconfiguration, bad input.
+
+mod core_shapes;
+
+use core_shapes::{Shape, frame, render, shape_model};
+use vigil::core::{ClassifierModel, Core, CoreConfig, CoreError, EventKind, Mode, NoStopwatch, Rect, TargetClass};
+use vigil::frame::Frame;
+
+const W: usize = 320;
+const H: usize = 240;
+
+fn vigil_core() -> Core {
+    Core::new(CoreConfig::default(), shape_model())
+}
+
+/// Runs `frames` frames; returns per frame the (id, class, bbox) of every target.
+fn run(core: &mut Core, shapes: &[Shape], frames: u32) -> Vec<Vec<(u64, TargetClass, vigil::core::BBox)>> {
+    (0..frames)
+        .map(|n| {
+            let out = core.process(&frame(W, H, shapes, n), &NoStopwatch).unwrap();
+            out.targets.iter().map(|t| (t.id, t.class, t.bbox)).collect()
+        })
+        .collect()
+}
+
+fn iou(a: vigil::core::BBox, x: f32, y: f32, w: u32, h: u32) -> f32 {
+    let ix = ((a.left + a.width as i32) as f32).min(x + w as f32) - (a.left as f32).max(x);
+    let iy = ((a.top + a.height as i32) as f32).min(y + h as f32) - (a.top as f32).max(y);
+    if ix <= 0.0 || iy <= 0.0 {
+        return 0.0;
+    }
+    let inter = ix * iy;
+    inter / ((a.width * a.height) as f32 + (w * h) as f32 - inter)
+}
+
+#[test]
+fn person_and_car_are_found_classified_and_boxed() {
+    let shapes = [Shape::person(10.0, 150.0, 1.5), Shape::car(300.0, 60.0, -2.5)];
+    let mut core = vigil_core();
+    let frames = run(&mut core, &shapes, 100);
+    let mut good = 0;
+    for (n, targets) in frames.iter().enumerate().skip(15) {
+        for (k, s) in shapes.iter().enumerate() {
+            let (x, y) = s.position(n as u32, W, H);
+            let want = if k == 0 { TargetClass::Human } else { TargetClass::Vehicle };
+            if targets.iter().any(|&(_, c, b)| c == want && iou(b, x, y, s.w, s.h) > 0.6) {
+                good += 1;
+            }
+        }
+    }
+    assert!(good >= 2 * 85 * 95 / 100, "{good} of {} boxes found with the right class", 2 * 85);
+    let ids: std::collections::BTreeSet<u64> = frames.iter().flatten().map(|t| t.0).collect();
+    assert_eq!(ids.len(), 2, "one id per shape: {ids:?}");
+}
+
+#[test]
+fn paper_mode_finds_the_moving_car() {
+    let shapes = [Shape::car(300.0, 60.0, -2.5)];
+    let mut core = Core::new(CoreConfig::paper(), ClassifierModel::builtin_paper());
+    let frames = run(&mut core, &shapes, 60);
+    let seen = frames.iter().filter(|t| !t.is_empty()).count();
+    assert!(seen > 30, "paper mode reports the car on {seen} of 60 frames");
+    assert_eq!(core.config().mode, Mode::Paper);
+}
+
+#[test]
+fn stopped_car_keeps_its_id() {
+    let mut car = Shape::car(300.0, 100.0, -2.0);
+    car.stop = Some((40, 100));
+    let mut core = vigil_core();
+    let frames = run(&mut core, &[car], 140);
+    let ids: std::collections::BTreeSet<u64> = frames[20..].iter().flatten().map(|t| t.0).collect();
+    assert_eq!(ids.len(), 1, "{ids:?}");
+    let during = frames[45..100].iter().filter(|t| !t.is_empty()).count();
+    assert!(during >= 50, "reported on {during} of 55 stopped frames");
+}
+
+#[test]
+fn light_switch_makes_no_target() {
+    let mut core = vigil_core();
+    let mut lighting = 0;
+    for n in 0..60u32 {
+        let b = if n >= 30 { 60 } else { 0 };
+        let f = Frame::from_vec(W, H, render(W, H, &[], n, 3, b), u64::from(n)).unwrap();
+        let out = core.process(&f, &NoStopwatch).unwrap();
+        assert!(out.targets.is_empty(), "frame {n}: {:?}", out.targets);
+        lighting += out.events.iter().filter(|e| matches!(e.kind, EventKind::LightingChange { .. })).count();
+        if n == 30 {
+            assert!(out.stats.global_change);
+        }
+    }
+    assert_eq!(lighting, 1);
+}
+
+#[test]
+fn reset_previous_frame_keeps_tracks_and_makes_no_motion() {
+    let shapes = [Shape::person(10.0, 150.0, 1.5)];
+    let mut core = vigil_core();
+    run(&mut core, &shapes, 40);
+    assert_eq!(core.tracks().len(), 1);
+    core.reset_previous_frame();
+    let out = core.process(&frame(W, H, &shapes, 40), &NoStopwatch).unwrap();
+    assert_eq!(out.stats.motion_pixels, 0);
+    assert_eq!(out.targets.len(), 1);
+}
+
+#[test]
+fn ignore_rectangle_hides_motion() {
+    let shapes = [Shape::person(10.0, 150.0, 1.5)];
+    let mut config = CoreConfig::default();
+    config.regions.ignore.push(Rect { left: 0, top: 140, width: 320, height: 50 });
+    let mut core = Core::new(config, shape_model());
+    let frames = run(&mut core, &shapes, 40);
+    assert!(frames.iter().all(|t| t.is_empty()));
+    assert_eq!(core.regions().count(), 0);
+}
+
+#[test]
+fn reconfigure_keeps_tracks() {
+    let shapes = [Shape::person(10.0, 150.0, 1.5)];
+    let mut core = vigil_core();
+    run(&mut core, &shapes, 30);
+    let id = core.tracks()[0].id;
+    let mut config = CoreConfig::default();
+    config.tracking.lost_after = 20;
+    core.reconfigure(config, shape_model());
+    let out = core.process(&frame(W, H, &shapes, 30), &NoStopwatch).unwrap();
+    assert_eq!(out.targets[0].id, id);
+}
+
+#[test]
+fn another_frame_size_is_an_error() {
+    let mut core = vigil_core();
+    core.process(&frame(W, H, &[], 0), &NoStopwatch).unwrap();
+    let small = Frame::from_vec(160, 120, vec![0; 160 * 120], 1).unwrap();
+    let err = core.process(&small, &NoStopwatch).unwrap_err();
+    assert_eq!(
+        err,
+        CoreError::SizeChanged { seq: 1, width: 160, height: 120, expected_width: 320, expected_height: 240 }
+    );
+    assert!(err.to_string().contains("160x120"));
+    // The stream goes on at its own size.
+    core.process(&frame(W, H, &[], 2), &NoStopwatch).unwrap();
+}
+
+#[test]
+fn events_announce_and_lose_targets() {
+    let shapes = [Shape::person(250.0, 150.0, 2.0)];
+    let mut core = vigil_core();
+    let (mut new, mut lost) = (0, 0);
+    for n in 0..80 {
+        let out = core.process(&frame(W, H, &shapes, n), &NoStopwatch).unwrap();
+        for e in &out.events {
+            match e.kind {
+                EventKind::TargetNew => new += 1,
+                EventKind::TargetLost => lost += 1,
+                _ => {}
+            }
+            if let Some(t) = &e.target {
+                assert!(t.trajectory.len() <= vigil::core::TRAJECTORY_LEN);
+            }
+        }
+    }
+    assert_eq!((new, lost), (1, 1), "the person walks out of the frame");
+}

@@ -1,0 +1,129 @@
+//! Simple moving-shape frames for the core's tests and benches: a textured background
+//! with sensor noise, "people" (tall textured boxes) and "cars" (wide boxes with a dark
+//! window band), moving in straight lines, optionally stopping for a while.
+#![allow(dead_code)]
+
+use vigil::frame::Frame;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Kind {
+    Person,
+    Car,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct Shape {
+    pub kind: Kind,
+    pub x: f32,
+    pub y: f32,
+    pub vx: f32,
+    pub vy: f32,
+    pub w: u32,
+    pub h: u32,
+    /// Grey level of the body.
+    pub grey: u8,
+    /// Frames `[start, end)` during which the shape stands still.
+    pub stop: Option<(u32, u32)>,
+    /// Reverse direction at the image edges instead of leaving.
+    pub bounce: bool,
+}
+
+impl Shape {
+    pub fn person(x: f32, y: f32, vx: f32) -> Self {
+        Shape { kind: Kind::Person, x, y, vx, vy: 0.0, w: 9, h: 24, grey: 40, stop: None, bounce: false }
+    }
+
+    pub fn car(x: f32, y: f32, vx: f32) -> Self {
+        Shape { kind: Kind::Car, x, y, vx, vy: 0.0, w: 48, h: 22, grey: 200, stop: None, bounce: false }
+    }
+
+    /// Top-left at frame `n`.
+    pub fn position(&self, n: u32, width: usize, height: usize) -> (f32, f32) {
+        let moving = match self.stop {
+            Some((a, b)) if n >= b => n - (b - a),
+            Some((a, _)) if n >= a => a,
+            _ => n,
+        } as f32;
+        let (mut x, mut y) = (self.x + self.vx * moving, self.y + self.vy * moving);
+        if self.bounce {
+            x = fold(x, (width as f32 - self.w as f32).max(1.0));
+            y = fold(y, (height as f32 - self.h as f32).max(1.0));
+        }
+        (x, y)
+    }
+}
+
+fn fold(v: f32, max: f32) -> f32 {
+    let period = 2.0 * max;
+    let m = v.rem_euclid(period);
+    if m > max { period - m } else { m }
+}
+
+fn hash(mut x: u64) -> u64 {
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xff51afd7ed558ccd);
+    x ^= x >> 33;
+    x = x.wrapping_mul(0xc4ceb9fe1a85ec53);
+    x ^ (x >> 33)
+}
+
+/// Frame `n` of a scene: background texture, shapes, noise of about +-`noise` levels,
+/// plus `brightness` added everywhere.
+pub fn render(width: usize, height: usize, shapes: &[Shape], n: u32, noise: u8, brightness: i32) -> Vec<u8> {
+    let mut img = vec![0u8; width * height];
+    for y in 0..height {
+        for x in 0..width {
+            let tex = ((x / 6 + y / 5) % 3) as i32 * 6 + (y * 40 / height) as i32;
+            img[y * width + x] = (90 + tex).clamp(0, 255) as u8;
+        }
+    }
+    for s in shapes {
+        let (sx, sy) = s.position(n, width, height);
+        let (x0, y0) = (sx.round() as i64, sy.round() as i64);
+        for j in 0..s.h as i64 {
+            for i in 0..s.w as i64 {
+                let (x, y) = (x0 + i, y0 + j);
+                if x < 0 || y < 0 || x >= width as i64 || y >= height as i64 {
+                    continue;
+                }
+                let v = match s.kind {
+                    Kind::Person => i32::from(s.grey) + ((i / 2 + j / 3) % 2) as i32 * 25,
+                    Kind::Car if j > 3 && j < 9 => 30,
+                    Kind::Car if j >= s.h as i64 - 4 && (i < 10 || i > s.w as i64 - 11) => 15,
+                    Kind::Car => i32::from(s.grey),
+                };
+                img[y as usize * width + x as usize] = v.clamp(0, 255) as u8;
+            }
+        }
+    }
+    let amp = u64::from(noise) * 2 + 1;
+    for (i, p) in img.iter_mut().enumerate() {
+        let r = (hash((u64::from(n) << 32) ^ i as u64) % amp) as i32 - i32::from(noise);
+        *p = (i32::from(*p) + r + brightness).clamp(0, 255) as u8;
+    }
+    img
+}
+
+pub fn frame(width: usize, height: usize, shapes: &[Shape], n: u32) -> Frame {
+    Frame::from_vec(width, height, render(width, height, shapes, n, 3, 0), u64::from(n)).unwrap()
+}
+
+/// The model the shape tests use (features of the shapes above at 320x240, after
+/// vigil-mode detection).
+pub fn shape_model() -> vigil::core::ClassifierModel {
+    vigil::core::ClassifierModel::from_toml_str(
+        r#"
+features = ["log_area", "aspect"]
+reject_distance = 4.0
+[[class]]
+class = "human"
+mean = [-1.0, 2.6]
+covariance = [[0.3, 0.0], [0.0, 0.4]]
+[[class]]
+class = "vehicle"
+mean = [0.4, 0.47]
+covariance = [[0.3, 0.0], [0.0, 0.02]]
+"#,
+    )
+    .unwrap()
+}

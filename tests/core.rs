@@ -4,7 +4,9 @@
 mod core_shapes;
 
 use core_shapes::{Shape, frame, render, shape_model};
-use vigil::core::{ClassifierModel, Core, CoreConfig, CoreError, EventKind, Mode, NoStopwatch, Rect, TargetClass};
+use vigil::core::{
+    ClassifierModel, Core, CoreConfig, CoreError, EventKind, Mode, NoStopwatch, Rect, TargetClass,
+};
 use vigil::frame::Frame;
 
 const W: usize = 320;
@@ -15,11 +17,18 @@ fn vigil_core() -> Core {
 }
 
 /// Runs `frames` frames; returns per frame the (id, class, bbox) of every target.
-fn run(core: &mut Core, shapes: &[Shape], frames: u32) -> Vec<Vec<(u64, TargetClass, vigil::core::BBox)>> {
+fn run(
+    core: &mut Core,
+    shapes: &[Shape],
+    frames: u32,
+) -> Vec<Vec<(u64, TargetClass, vigil::core::BBox)>> {
     (0..frames)
         .map(|n| {
             let out = core.process(&frame(W, H, shapes, n), &NoStopwatch).unwrap();
-            out.targets.iter().map(|t| (t.id, t.class, t.bbox)).collect()
+            out.targets
+                .iter()
+                .map(|t| (t.id, t.class, t.bbox))
+                .collect()
         })
         .collect()
 }
@@ -36,31 +45,49 @@ fn iou(a: vigil::core::BBox, x: f32, y: f32, w: u32, h: u32) -> f32 {
 
 #[test]
 fn person_and_car_are_found_classified_and_boxed() {
-    let shapes = [Shape::person(10.0, 150.0, 1.5), Shape::car(300.0, 60.0, -2.5)];
+    let shapes = [
+        Shape::person(10.0, 150.0, 1.5),
+        Shape::car(300.0, 60.0, -2.5),
+    ];
     let mut core = vigil_core();
     let frames = run(&mut core, &shapes, 100);
     let mut good = 0;
     for (n, targets) in frames.iter().enumerate().skip(15) {
         for (k, s) in shapes.iter().enumerate() {
             let (x, y) = s.position(n as u32, W, H);
-            let want = if k == 0 { TargetClass::Human } else { TargetClass::Vehicle };
-            if targets.iter().any(|&(_, c, b)| c == want && iou(b, x, y, s.w, s.h) > 0.6) {
+            let want = if k == 0 {
+                TargetClass::Human
+            } else {
+                TargetClass::Vehicle
+            };
+            if targets
+                .iter()
+                .any(|&(_, c, b)| c == want && iou(b, x, y, s.w, s.h) > 0.6)
+            {
                 good += 1;
             }
         }
     }
-    assert!(good >= 2 * 85 * 95 / 100, "{good} of {} boxes found with the right class", 2 * 85);
+    assert!(
+        good >= 2 * 85 * 95 / 100,
+        "{good} of {} boxes found with the right class",
+        2 * 85
+    );
     let ids: std::collections::BTreeSet<u64> = frames.iter().flatten().map(|t| t.0).collect();
     assert_eq!(ids.len(), 2, "one id per shape: {ids:?}");
 }
 
 #[test]
-fn paper_mode_finds_the_moving_car() {
-    let shapes = [Shape::car(300.0, 60.0, -2.5)];
+fn paper_mode_finds_the_moving_person() {
+    let shapes = [Shape::person(10.0, 150.0, 1.5)];
     let mut core = Core::new(CoreConfig::paper(), ClassifierModel::builtin_paper());
     let frames = run(&mut core, &shapes, 60);
     let seen = frames.iter().filter(|t| !t.is_empty()).count();
-    assert!(seen > 30, "paper mode reports the car on {seen} of 60 frames");
+    assert!(
+        seen > 30,
+        "paper mode reports the person on {seen} of 60 frames"
+    );
+    assert!(frames.iter().flatten().all(|t| t.1 == TargetClass::Human));
     assert_eq!(core.config().mode, Mode::Paper);
 }
 
@@ -85,7 +112,11 @@ fn light_switch_makes_no_target() {
         let f = Frame::from_vec(W, H, render(W, H, &[], n, 3, b), u64::from(n)).unwrap();
         let out = core.process(&f, &NoStopwatch).unwrap();
         assert!(out.targets.is_empty(), "frame {n}: {:?}", out.targets);
-        lighting += out.events.iter().filter(|e| matches!(e.kind, EventKind::LightingChange { .. })).count();
+        lighting += out
+            .events
+            .iter()
+            .filter(|e| matches!(e.kind, EventKind::LightingChange { .. }))
+            .count();
         if n == 30 {
             assert!(out.stats.global_change);
         }
@@ -100,7 +131,9 @@ fn reset_previous_frame_keeps_tracks_and_makes_no_motion() {
     run(&mut core, &shapes, 40);
     assert_eq!(core.tracks().len(), 1);
     core.reset_previous_frame();
-    let out = core.process(&frame(W, H, &shapes, 40), &NoStopwatch).unwrap();
+    let out = core
+        .process(&frame(W, H, &shapes, 40), &NoStopwatch)
+        .unwrap();
     assert_eq!(out.stats.motion_pixels, 0);
     assert_eq!(out.targets.len(), 1);
 }
@@ -109,7 +142,12 @@ fn reset_previous_frame_keeps_tracks_and_makes_no_motion() {
 fn ignore_rectangle_hides_motion() {
     let shapes = [Shape::person(10.0, 150.0, 1.5)];
     let mut config = CoreConfig::default();
-    config.regions.ignore.push(Rect { left: 0, top: 140, width: 320, height: 50 });
+    config.regions.ignore.push(Rect {
+        left: 0,
+        top: 140,
+        width: 320,
+        height: 50,
+    });
     let mut core = Core::new(config, shape_model());
     let frames = run(&mut core, &shapes, 40);
     assert!(frames.iter().all(|t| t.is_empty()));
@@ -125,7 +163,9 @@ fn reconfigure_keeps_tracks() {
     let mut config = CoreConfig::default();
     config.tracking.lost_after = 20;
     core.reconfigure(config, shape_model());
-    let out = core.process(&frame(W, H, &shapes, 30), &NoStopwatch).unwrap();
+    let out = core
+        .process(&frame(W, H, &shapes, 30), &NoStopwatch)
+        .unwrap();
     assert_eq!(out.targets[0].id, id);
 }
 
@@ -137,7 +177,13 @@ fn another_frame_size_is_an_error() {
     let err = core.process(&small, &NoStopwatch).unwrap_err();
     assert_eq!(
         err,
-        CoreError::SizeChanged { seq: 1, width: 160, height: 120, expected_width: 320, expected_height: 240 }
+        CoreError::SizeChanged {
+            seq: 1,
+            width: 160,
+            height: 120,
+            expected_width: 320,
+            expected_height: 240
+        }
     );
     assert!(err.to_string().contains("160x120"));
     // The stream goes on at its own size.
@@ -150,7 +196,9 @@ fn events_announce_and_lose_targets() {
     let mut core = vigil_core();
     let (mut new, mut lost) = (0, 0);
     for n in 0..80 {
-        let out = core.process(&frame(W, H, &shapes, n), &NoStopwatch).unwrap();
+        let out = core
+            .process(&frame(W, H, &shapes, n), &NoStopwatch)
+            .unwrap();
         for e in &out.events {
             match e.kind {
                 EventKind::TargetNew => new += 1,

@@ -9,7 +9,9 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 
-use vigil::core::{ClassifierModel, Core, CoreConfig, CoreOutput, Mode, StageTimes, Stopwatch, parse_pgm_mask};
+use vigil::core::{
+    ClassifierModel, Core, CoreConfig, CoreOutput, Mode, StageTimes, Stopwatch, parse_pgm_mask,
+};
 use vigil::mot::{MotBox, PredRow, write_pred_row};
 use vigil::source::FrameSource;
 use vigil::source::y4m::{Y4mOptions, Y4mSource};
@@ -63,7 +65,8 @@ pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
     };
     let name = path.display();
     let text = fs::read_to_string(path).with_context(|| format!("cannot read config {name}"))?;
-    let doc: toml::Value = toml::from_str(&text).with_context(|| format!("config {name} is not valid TOML"))?;
+    let doc: toml::Value =
+        toml::from_str(&text).with_context(|| format!("config {name} is not valid TOML"))?;
     let mut errs = Vec::new();
     let config = match doc.get("core") {
         Some(v) => CoreConfig::from_toml_value(v).unwrap_or_else(|e| {
@@ -83,15 +86,24 @@ pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
             match (k.as_str(), v.as_str()) {
                 ("file", Some(f)) => {
                     let p = dir.join(f);
-                    let text = fs::read_to_string(&p).with_context(|| format!("cannot read classifier {}", p.display()))?;
-                    model = Some(ClassifierModel::from_toml_str(&text).with_context(|| format!("classifier {}", p.display()))?);
+                    let text = fs::read_to_string(&p)
+                        .with_context(|| format!("cannot read classifier {}", p.display()))?;
+                    model = Some(
+                        ClassifierModel::from_toml_str(&text)
+                            .with_context(|| format!("classifier {}", p.display()))?,
+                    );
                 }
                 ("mask_file", Some(f)) => {
                     let p = dir.join(f);
-                    let bytes = fs::read(&p).with_context(|| format!("cannot read mask {}", p.display()))?;
-                    mask = Some(parse_pgm_mask(&bytes).with_context(|| format!("mask {}", p.display()))?);
+                    let bytes = fs::read(&p)
+                        .with_context(|| format!("cannot read mask {}", p.display()))?;
+                    mask = Some(
+                        parse_pgm_mask(&bytes).with_context(|| format!("mask {}", p.display()))?,
+                    );
                 }
-                ("file" | "mask_file", None) => errs.push(format!("classifier.{k}: must be a file name")),
+                ("file" | "mask_file", None) => {
+                    errs.push(format!("classifier.{k}: must be a file name"))
+                }
                 _ => errs.push(format!("classifier.{k}: unknown key")),
             }
         }
@@ -103,7 +115,11 @@ pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
         Mode::Paper => ClassifierModel::builtin_paper(),
         Mode::Vigil => ClassifierModel::builtin(),
     });
-    Ok(ReplaySetup { config, model, mask })
+    Ok(ReplaySetup {
+        config,
+        model,
+        mask,
+    })
 }
 
 /// Appends one MOT row per reported target of `out` (frame numbers 1-based).
@@ -129,7 +145,9 @@ pub fn push_mot_rows(text: &mut String, out: &CoreOutput) {
 }
 
 fn create(path: &Path) -> anyhow::Result<BufWriter<fs::File>> {
-    Ok(BufWriter::new(fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?))
+    Ok(BufWriter::new(fs::File::create(path).with_context(
+        || format!("cannot create {}", path.display()),
+    )?))
 }
 
 pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
@@ -145,7 +163,9 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
     let mut sum = StageTimes::default();
     let mut line = String::new();
     while let Some(frame) = source.next_frame()? {
-        let out = core.process(&frame, &clock).with_context(|| format!("{}: frame {}", args.input.display(), frame.seq() + 1))?;
+        let out = core
+            .process(&frame, &clock)
+            .with_context(|| format!("{}: frame {}", args.input.display(), frame.seq() + 1))?;
         frames += 1;
         let t = out.stats.times;
         sum.difference_ns += t.difference_ns;
@@ -175,7 +195,10 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
         let secs = started.elapsed().as_secs_f64();
         let per = |ns: u64| ns as f64 / frames.max(1) as f64 / 1e3;
         println!("frames: {frames}");
-        println!("wall: {secs:.3} s, {:.1} frames/s (including decoding)", frames as f64 / secs.max(1e-9));
+        println!(
+            "wall: {secs:.3} s, {:.1} frames/s (including decoding)",
+            frames as f64 / secs.max(1e-9)
+        );
         println!(
             "core: {:.1} frames/s; per frame: difference {:.1} us, regions {:.1} us, track {:.1} us, classify {:.1} us, total {:.1} us",
             1e6 / per(sum.total_ns).max(1e-9),

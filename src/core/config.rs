@@ -195,6 +195,10 @@ pub struct TrackingConfig {
     /// pixels inside its box) for this many frames is lost, so R(0) on static background
     /// cannot keep a track alive forever (vigil mode only; 0 disables).
     pub motion_support_frames: u32,
+    /// A target that has not moved (no region of it moving by three-frame differencing)
+    /// for this many frames is lost and its pixels learnt into the background: a parked
+    /// car stops being a target (vigil mode only; 0 disables).
+    pub max_still_frames: u32,
     /// Motion cropping (§4.0.1): drop the trailing strip the target has just uncovered from
     /// the template and the reported box, using the velocity from the centroid change.
     pub motion_crop: bool,
@@ -216,6 +220,7 @@ impl Default for TrackingConfig {
             candidate_gate: 1.0,
             lost_after: 8,
             motion_support_frames: 20,
+            max_still_frames: 450,
             motion_crop: true,
             template_max_side: 24,
             stop_speed: 0.3,
@@ -249,6 +254,12 @@ impl CoreConfig {
     pub fn paper() -> Self {
         CoreConfig {
             mode: Mode::Paper,
+            // Two-frame differencing gives a moving edge strips a few pixels wide: an
+            // opening would erase them.
+            regions: RegionsConfig {
+                open_iterations: 0,
+                ..RegionsConfig::default()
+            },
             classify: ClassifyConfig {
                 min_travel: 0.0,
                 ..ClassifyConfig::default()
@@ -435,7 +446,12 @@ mod tests {
 /// Keys of `value` that `reference` (a default config serialised to TOML) does not have,
 /// as dotted paths under `prefix`. Arrays of tables are checked element by element
 /// against `element`, when given.
-pub fn unknown_keys(value: &toml::Value, reference: &toml::Value, prefix: &str, out: &mut Vec<String>) {
+pub fn unknown_keys(
+    value: &toml::Value,
+    reference: &toml::Value,
+    prefix: &str,
+    out: &mut Vec<String>,
+) {
     let (Some(v), Some(r)) = (value.as_table(), reference.as_table()) else {
         return;
     };
@@ -456,14 +472,22 @@ impl CoreConfig {
     /// Reads the `[core]` table: every unknown key (named by its path, e.g.
     /// `core.tracking.alfa`), every type error and every invalid value, all at once.
     pub fn from_toml_value(value: &toml::Value) -> Result<Self, Vec<String>> {
-        let reference = toml::Value::try_from(CoreConfig::default()).unwrap_or(toml::Value::Boolean(false));
+        let reference =
+            toml::Value::try_from(CoreConfig::default()).unwrap_or(toml::Value::Boolean(false));
         let mut errs = Vec::new();
         unknown_keys(value, &reference, "core", &mut errs);
         if !errs.is_empty() {
             return Err(errs);
         }
-        let config: CoreConfig = value.clone().try_into().map_err(|e: toml::de::Error| vec![format!("core: {}", e.message())])?;
-        let bad: Vec<String> = config.validate().into_iter().map(|e| format!("core.{e}")).collect();
+        let config: CoreConfig = value
+            .clone()
+            .try_into()
+            .map_err(|e: toml::de::Error| vec![format!("core: {}", e.message())])?;
+        let bad: Vec<String> = config
+            .validate()
+            .into_iter()
+            .map(|e| format!("core.{e}"))
+            .collect();
         if bad.is_empty() { Ok(config) } else { Err(bad) }
     }
 }
@@ -474,9 +498,13 @@ mod load_tests {
 
     #[test]
     fn unknown_keys_are_named_by_path() {
-        let v: toml::Value = toml::from_str("mode = \"paper\"\nfoo = 1\n[tracking]\nalfa = 0.2\n").unwrap();
+        let v: toml::Value =
+            toml::from_str("mode = \"paper\"\nfoo = 1\n[tracking]\nalfa = 0.2\n").unwrap();
         let errs = CoreConfig::from_toml_value(&v).unwrap_err();
-        assert_eq!(errs, vec!["core.foo: unknown key", "core.tracking.alfa: unknown key"]);
+        assert_eq!(
+            errs,
+            vec!["core.foo: unknown key", "core.tracking.alfa: unknown key"]
+        );
     }
 
     #[test]

@@ -152,10 +152,17 @@ pub fn three_frame_foreground(
     step: BackgroundStep,
 ) {
     let n = cur.len();
-    let (prev1, prev2, bg, motion, moving) = (&prev1[..n], &prev2[..n], &bg[..n], &mut motion[..n], &mut moving[..n]);
+    let (prev1, prev2, bg, motion, moving) = (
+        &prev1[..n],
+        &prev2[..n],
+        &bg[..n],
+        &mut motion[..n],
+        &mut moving[..n],
+    );
     for i in 0..n {
         let c = cur[i];
-        moving[i] = u8::from(c.abs_diff(prev1[i]) >= step.level) & u8::from(c.abs_diff(prev2[i]) >= step.level);
+        moving[i] = u8::from(c.abs_diff(prev1[i]) >= step.level)
+            & u8::from(c.abs_diff(prev2[i]) >= step.level);
         let d = (i32::from(c) << 8) - i32::from(bg[i]);
         motion[i] = u8::from((d - step.offset).abs() >= step.fg_level);
     }
@@ -172,7 +179,15 @@ pub const GHOST: u8 = 2;
 /// Second half: the background learns `B += rate (I - B)` at pixels that are not moving,
 /// not `frozen` (tracked targets) and not `PROTECT`ed; `GHOST` pixels learn at `ghost_rate`.
 /// Rates are * 4096.
-pub fn learn_background(cur: &[u8], moving: &[u8], frozen: &[u8], protect: &[u8], bg: &mut [u16], rate: i32, ghost_rate: i32) {
+pub fn learn_background(
+    cur: &[u8],
+    moving: &[u8],
+    frozen: &[u8],
+    protect: &[u8],
+    bg: &mut [u16],
+    rate: i32,
+    ghost_rate: i32,
+) {
     let n = cur.len();
     let (moving, frozen, protect, bg) = (&moving[..n], &frozen[..n], &protect[..n], &mut bg[..n]);
     for i in 0..n {

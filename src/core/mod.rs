@@ -468,7 +468,8 @@ impl Core {
             // A region cut by the image border has the shape of neither class (a car half
             // in view stands like a person): in vigil mode it does not vote.
             let cut = r.x0 == 0 || r.y0 == 0 || r.x1 >= w || r.y1 >= h;
-            self.votes.push(if vigil && cut { None } else { Some(class) });
+            self.votes
+                .push(if vigil && cut { None } else { Some(class) });
         }
         self.claims.clear();
         self.claims.resize(self.regions.len(), 0);
@@ -482,8 +483,7 @@ impl Core {
         let b = &mut self.buf;
         let regions = &self.regions;
         self.labeller.paint(&mut b.protect, b.width, |i| {
-            let r = &regions[i];
-            if r.support >= (r.area / 50).max(3) {
+            if regions[i].is_moving() {
                 difference::PROTECT
             } else {
                 difference::GHOST
@@ -603,11 +603,8 @@ impl Core {
             &mut self.matches,
             &mut self.nearest,
         );
-        let min_travel = if self.config.mode == Mode::Vigil {
-            cc.min_travel * w
-        } else {
-            0.0
-        };
+        let vigil = self.config.mode == Mode::Vigil;
+        let min_travel = if vigil { cc.min_travel * w } else { 0.0 };
         let t_class = cc.t_class;
         self.next_potentials.clear();
         // Matched potential targets persist; unmatched ones were transient and are dropped.
@@ -641,7 +638,10 @@ impl Core {
             let (class, share) = histogram_peak(&p.hist);
             let votes: u32 = p.hist.iter().sum();
             let ready = p.age >= t_class && votes >= t_class.div_ceil(2);
-            if ready && class != TargetClass::Other && p.travel >= min_travel {
+            // A ghost split off a target (or a stopped object nobody tracks) persists but
+            // does not move: in vigil mode the region must be moving when promoted.
+            let moving = !vigil || p.region.is_moving();
+            if ready && moving && class != TargetClass::Other && p.travel >= min_travel {
                 let p = self.potentials.swap_remove(k);
                 self.promote(p, class, share, seq);
             } else {

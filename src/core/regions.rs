@@ -33,6 +33,12 @@ impl Region {
         self.y1 - self.y0
     }
 
+    /// True when enough of the region is moving by three-frame differencing (vigil mode):
+    /// a target, not a ghost or a stopped object.
+    pub fn is_moving(&self) -> bool {
+        self.support >= (self.area / 50).max(3)
+    }
+
     /// Perimeter^2 / area (§3.2).
     pub fn dispersedness(&self) -> f32 {
         (self.perimeter as f32).powi(2) / self.area.max(1) as f32
@@ -124,7 +130,14 @@ impl Labeller {
     /// The 8-connected components of `img` (`width` wide, 0 = clear) with at least
     /// `min_area` pixels, into `out` (cleared first), in raster order of their first pixel.
     /// With `support`, each region counts its pixels set there too.
-    pub fn label(&mut self, img: &[u8], width: usize, min_area: u32, support: Option<&[u8]>, out: &mut Vec<Region>) {
+    pub fn label(
+        &mut self,
+        img: &[u8],
+        width: usize,
+        min_area: u32,
+        support: Option<&[u8]>,
+        out: &mut Vec<Region>,
+    ) {
         out.clear();
         self.runs.clear();
         self.parent.clear();
@@ -154,7 +167,10 @@ impl Labeller {
                     q += 1;
                 }
                 let support = support.map_or(0, |s| {
-                    s[y * width + x..y * width + end].iter().map(|&v| u32::from(v != 0)).sum()
+                    s[y * width + x..y * width + end]
+                        .iter()
+                        .map(|&v| u32::from(v != 0))
+                        .sum()
                 });
                 self.runs.push(Run {
                     y: y as u32,

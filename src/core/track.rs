@@ -93,6 +93,8 @@ pub struct Track {
     pub tpl_top: i32,
     pub since_good: u32,
     pub since_support: u32,
+    /// Frames since a matched region was moving by three-frame differencing.
+    pub since_moving: u32,
     pub still_frames: u32,
     pub motion: Motion,
     pub score: f32,
@@ -230,6 +232,7 @@ impl Track {
             tpl_top: t,
             since_good: 0,
             since_support: 0,
+            since_moving: 0,
             still_frames: 0,
             motion: Motion::Moving,
             score: 1.0,
@@ -333,6 +336,8 @@ impl Track {
         if vigil {
             let supported = m.region.is_some() || self.motion_share(p) >= 0.15;
             self.since_support = if supported { 0 } else { self.since_support + 1 };
+            let moving = region.is_some_and(|r| r.is_moving());
+            self.since_moving = if moving { 0 } else { self.since_moving + 1 };
         }
         self.push_trajectory();
         let mut events = [None, None];

@@ -30,11 +30,33 @@ pub struct Shape {
 
 impl Shape {
     pub fn person(x: f32, y: f32, vx: f32) -> Self {
-        Shape { kind: Kind::Person, x, y, vx, vy: 0.0, w: 9, h: 24, grey: 40, stop: None, bounce: false }
+        Shape {
+            kind: Kind::Person,
+            x,
+            y,
+            vx,
+            vy: 0.0,
+            w: 9,
+            h: 24,
+            grey: 40,
+            stop: None,
+            bounce: false,
+        }
     }
 
     pub fn car(x: f32, y: f32, vx: f32) -> Self {
-        Shape { kind: Kind::Car, x, y, vx, vy: 0.0, w: 48, h: 22, grey: 200, stop: None, bounce: false }
+        Shape {
+            kind: Kind::Car,
+            x,
+            y,
+            vx,
+            vy: 0.0,
+            w: 48,
+            h: 22,
+            grey: 200,
+            stop: None,
+            bounce: false,
+        }
     }
 
     /// Top-left at frame `n`.
@@ -69,7 +91,14 @@ fn hash(mut x: u64) -> u64 {
 
 /// Frame `n` of a scene: background texture, shapes, noise of about +-`noise` levels,
 /// plus `brightness` added everywhere.
-pub fn render(width: usize, height: usize, shapes: &[Shape], n: u32, noise: u8, brightness: i32) -> Vec<u8> {
+pub fn render(
+    width: usize,
+    height: usize,
+    shapes: &[Shape],
+    n: u32,
+    noise: u8,
+    brightness: i32,
+) -> Vec<u8> {
     let mut img = vec![0u8; width * height];
     for y in 0..height {
         for x in 0..width {
@@ -105,7 +134,13 @@ pub fn render(width: usize, height: usize, shapes: &[Shape], n: u32, noise: u8, 
 }
 
 pub fn frame(width: usize, height: usize, shapes: &[Shape], n: u32) -> Frame {
-    Frame::from_vec(width, height, render(width, height, shapes, n, 3, 0), u64::from(n)).unwrap()
+    Frame::from_vec(
+        width,
+        height,
+        render(width, height, shapes, n, 3, 0),
+        u64::from(n),
+    )
+    .unwrap()
 }
 
 /// The model the shape tests use (features of the shapes above at 320x240, after

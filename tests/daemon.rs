@@ -646,8 +646,17 @@ fn a_faulty_source_reconnects_and_makes_no_false_target() {
                     continue;
                 }
                 later += 1;
-                let pedestrian = best_match(scene, index, &e["target"])
-                    .is_some_and(|(class, iou, _)| class == 1 && iou > 0.2);
+                // On the pedestrian: overlapping it, or (entering, half out of the frame)
+                // centred on the visible part of its box.
+                let (cx, cy) = (b.left + b.width / 2.0, b.top + b.height / 2.0);
+                let pedestrian = truth(scene, index).iter().any(|(g, class)| {
+                    *class == 1
+                        && (g.iou(&b) > 0.2
+                            || (cx >= g.left - 4.0
+                                && cx <= g.left + g.width + 4.0
+                                && cy >= g.top - 4.0
+                                && cy <= g.top + g.height + 4.0))
+                });
                 let seen_before = first_session
                     .iter()
                     .any(|(i, fb)| i.abs_diff(index) <= 8 && fb.iou(&b) > 0.3);

@@ -60,11 +60,20 @@ fn check_probe(device: &str, format: &str, fps: u32, frames: u64) -> f64 {
     let fps_arg = fps.to_string();
     let frames_arg = frames.to_string();
     let r = probe_json(&[
-        device, "--format", format, "--fps", &fps_arg, "--frames", &frames_arg,
+        device,
+        "--format",
+        format,
+        "--fps",
+        &fps_arg,
+        "--frames",
+        &frames_arg,
     ]);
     let g = &r["granted"];
     assert_eq!(g["format"], format, "{device}: granted format: {r:#}");
-    assert_eq!((g["width"].as_u64(), g["height"].as_u64()), (Some(640), Some(480)));
+    assert_eq!(
+        (g["width"].as_u64(), g["height"].as_u64()),
+        (Some(640), Some(480))
+    );
     assert_eq!(g["kind"], "v4l2");
     let c = &r["capture"];
     assert_eq!(c["frames"], frames, "{device} {format}: {r:#}");
@@ -131,7 +140,10 @@ impl Drop for Feeder {
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn probe_reads_mjpg_and_yuyv_from_the_loopback() {
-    for (format, file) in [("MJPG", "testsrc-640x480.mjpg"), ("YUYV", "testsrc-640x480.yuyv")] {
+    for (format, file) in [
+        ("MJPG", "testsrc-640x480.mjpg"),
+        ("YUYV", "testsrc-640x480.yuyv"),
+    ] {
         let _feeder = Feeder::start(format, file, 30);
         let r = probe_json(&[LOOPBACK, "--frames", "0"]);
         assert_eq!(r["device"]["driver"], "v4l2 loopback");
@@ -147,7 +159,10 @@ fn wrong_devices_give_clear_errors() {
     let cases: [(&str, &[&str]); 4] = [
         ("/dev/vbi0", &["not a video capture device", "VBI capture"]),
         ("/dev/radio0", &["not a video capture device", "radio"]),
-        ("/dev/video1", &["not a video capture device", "video output"]),
+        (
+            "/dev/video1",
+            &["not a video capture device", "video output"],
+        ),
         ("/dev/video77", &["no such device", "/dev/video77"]),
     ];
     for (device, needles) in cases {
@@ -170,7 +185,10 @@ fn wrong_devices_give_clear_errors() {
     let err = text(&out.stderr);
     assert!(!out.status.success());
     assert!(err.contains("permission denied"), "{err}");
-    assert!(err.contains("video"), "the error names the group to join: {err}");
+    assert!(
+        err.contains("video"),
+        "the error names the group to join: {err}"
+    );
     println!("{VIVID} as nobody: {}", err.trim());
 }
 
@@ -227,10 +245,16 @@ impl Daemon {
                     return s;
                 }
                 if start.elapsed() > within {
-                    panic!("{what}: not within {within:?}: {s:#}\nlog:\n{}", self.log_text());
+                    panic!(
+                        "{what}: not within {within:?}: {s:#}\nlog:\n{}",
+                        self.log_text()
+                    );
                 }
             } else if start.elapsed() > within {
-                panic!("{what}: no API within {within:?}; log:\n{}", self.log_text());
+                panic!(
+                    "{what}: no API within {within:?}; log:\n{}",
+                    self.log_text()
+                );
             }
             std::thread::sleep(Duration::from_millis(100));
         }
@@ -259,7 +283,10 @@ impl Daemon {
             }
             if Instant::now() > deadline {
                 let _ = child.kill();
-                panic!("vigil did not exit after SIGTERM; log:\n{}", self.log_text());
+                panic!(
+                    "vigil did not exit after SIGTERM; log:\n{}",
+                    self.log_text()
+                );
             }
             std::thread::sleep(Duration::from_millis(50));
         }
@@ -294,7 +321,10 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
     let s = d.wait_status(&format!("{device} {format} streaming"), START, streaming);
     let src = &s["source"];
     assert_eq!(src["format"], format, "{s:#}");
-    assert_eq!((src["width"].as_u64(), src["height"].as_u64()), (Some(640), Some(480)));
+    assert_eq!(
+        (src["width"].as_u64(), src["height"].as_u64()),
+        (Some(640), Some(480))
+    );
     assert_eq!(src["fps"].as_f64(), Some(f64::from(fps)), "{s:#}");
     assert!(
         src["driver"].as_str().unwrap_or("").contains("driver"),
@@ -304,9 +334,8 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
     let before = d.status();
     std::thread::sleep(Duration::from_secs(4));
     let after = d.status();
-    let delta = |k: &str| {
-        after["frames"][k].as_u64().unwrap() - before["frames"][k].as_u64().unwrap()
-    };
+    let delta =
+        |k: &str| after["frames"][k].as_u64().unwrap() - before["frames"][k].as_u64().unwrap();
     let (captured, processed) = (delta("captured"), delta("processed"));
     let secs = after["uptime_s"].as_f64().unwrap() - before["uptime_s"].as_f64().unwrap();
     println!(
@@ -321,10 +350,16 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
         after["frames"]["driver_gaps"],
     );
     assert!(captured > 0, "{after:#}");
-    assert_eq!(after["frames"]["dropped"], 0, "every frame is processed: {after:#}");
+    assert_eq!(
+        after["frames"]["dropped"], 0,
+        "every frame is processed: {after:#}"
+    );
     assert_eq!(after["frames"]["corrupt"], 0, "{after:#}");
     // Frames in flight at the two samples: at most the queue's few.
-    assert!(captured.abs_diff(processed) <= 3, "captured {captured}, processed {processed}");
+    assert!(
+        captured.abs_diff(processed) <= 3,
+        "captured {captured}, processed {processed}"
+    );
     assert!(d.stop().success(), "vigil exits cleanly on SIGTERM");
 }
 
@@ -348,7 +383,11 @@ fn v4l2_ctl(device: &str, control: &str) {
         .args(["-d", device, "-c", &format!("{control}=1")])
         .output()
         .expect("v4l2-ctl runs");
-    assert!(out.status.success(), "v4l2-ctl -c {control}: {}", text(&out.stderr));
+    assert!(
+        out.status.success(),
+        "v4l2-ctl -c {control}: {}",
+        text(&out.stderr)
+    );
 }
 
 fn event_types(events: &[Value]) -> Vec<String> {
@@ -397,7 +436,10 @@ fn daemon_reconnects_after_vivid_disconnect() {
         back.as_secs_f64(),
         events[lost.unwrap()]["error"]
     );
-    assert!(downtime < 2000, "restored within 2 s of the device coming back: {downtime} ms");
+    assert!(
+        downtime < 2000,
+        "restored within 2 s of the device coming back: {downtime} ms"
+    );
     // No false target from the reconnect: the pipeline resets its previous frame.
     std::thread::sleep(Duration::from_secs(2));
     let targets = d.get("/api/v1/targets").unwrap();
@@ -474,7 +516,10 @@ fn daemon_retries_a_missing_device_and_says_so() {
         s["source"]["state"] == "reconnecting" && !s["source"]["last_error"].is_null()
     });
     let err = s["source"]["last_error"].as_str().unwrap().to_string();
-    assert!(err.contains("/dev/video42") && err.contains("no such device"), "{err}");
+    assert!(
+        err.contains("/dev/video42") && err.contains("no such device"),
+        "{err}"
+    );
     // Still retrying a few seconds later, API up, nothing processed.
     std::thread::sleep(Duration::from_secs(5));
     let s = d.status();

@@ -152,7 +152,7 @@ mod tests {
         let c = SourceConfig::default();
         assert!(matches!(
             SourceSpec::parse("/dev/video2", &c),
-            Ok(SourceSpec::V4l2(o)) if o.device == PathBuf::from("/dev/video2")
+            Ok(SourceSpec::V4l2(o)) if o.device.as_os_str() == "/dev/video2"
         ));
         assert!(matches!(
             SourceSpec::parse("a/b.y4m", &c),

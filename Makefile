@@ -4,6 +4,7 @@
 CARGO ?= cargo
 DEMO_DIR ?= target/demo
 DEMO_SCENE ?= mixed-traffic
+DEMO_LISTEN ?= 127.0.0.1:8080
 
 .PHONY: all build demo test test-v4l2 lint bench deps-build deps-test
 
@@ -19,9 +20,8 @@ build: deps-build
 	$(CARGO) build --release
 
 demo: build
-	./target/release/vigil synth --scene $(DEMO_SCENE) --seed 1 --out $(DEMO_DIR)
-	./target/release/vigil replay $(DEMO_DIR)/clip.y4m --mot $(DEMO_DIR)/pred.txt --events $(DEMO_DIR)/events.jsonl --stats
-	./target/release/vigil eval --gt $(DEMO_DIR)/gt.txt --pred $(DEMO_DIR)/pred.txt
+	@echo "vigil: the daemon on the synthetic camera (scene $(DEMO_SCENE)); Ctrl-C stops it"
+	./target/release/vigil run --config config/vigil.toml --source synthetic:$(DEMO_SCENE) --listen $(DEMO_LISTEN)
 
 test: deps-test
 	$(CARGO) test --all-targets

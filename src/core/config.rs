@@ -64,7 +64,8 @@ pub struct DifferenceConfig {
     pub k: f32,
     /// Lowest T the auto threshold may choose (grey levels). Compressed video has blocky,
     /// spatially correlated noise that the median underestimates, so k * sigma alone is too
-    /// low there.
+    /// low there. (vigil mode differences smoothed frames, whose noise is a third: its
+    /// default floor is 4; paper mode's is 8.)
     pub threshold_floor: f32,
     /// Weight of each frame's sigma estimate in its running average (0-1; 1 = no smoothing).
     pub sigma_smoothing: f32,
@@ -79,7 +80,7 @@ impl Default for DifferenceConfig {
         DifferenceConfig {
             threshold: Threshold::default(),
             k: 3.0,
-            threshold_floor: 8.0,
+            threshold_floor: 4.0,
             sigma_smoothing: 0.1,
             global_change_share: 0.35,
         }
@@ -90,6 +91,9 @@ impl Default for DifferenceConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BackgroundConfig {
+    /// Smooth frames with a 3x3 box filter before differencing: noise drops threefold, so
+    /// thresholds can be low enough for low-contrast targets.
+    pub smooth: bool,
     /// Learning rate of the background, per frame (0-1). Pixels that three-frame
     /// differencing marks as moving are not learnt.
     pub learning_rate: f32,
@@ -111,9 +115,10 @@ pub struct BackgroundConfig {
 impl Default for BackgroundConfig {
     fn default() -> Self {
         BackgroundConfig {
+            smooth: true,
             learning_rate: 0.04,
             k: 4.0,
-            threshold_floor: 10.0,
+            threshold_floor: 5.0,
             freeze_tracked: true,
             max_freeze_frames: 900,
             compensate_offset: true,
@@ -140,7 +145,7 @@ pub struct RegionsConfig {
 impl Default for RegionsConfig {
     fn default() -> Self {
         RegionsConfig {
-            open_iterations: 1,
+            open_iterations: 0,
             close_iterations: 2,
             min_area: 25,
             ignore: Vec::new(),
@@ -254,11 +259,9 @@ impl CoreConfig {
     pub fn paper() -> Self {
         CoreConfig {
             mode: Mode::Paper,
-            // Two-frame differencing gives a moving edge strips a few pixels wide: an
-            // opening would erase them.
-            regions: RegionsConfig {
-                open_iterations: 0,
-                ..RegionsConfig::default()
+            difference: DifferenceConfig {
+                threshold_floor: 8.0,
+                ..DifferenceConfig::default()
             },
             classify: ClassifyConfig {
                 min_travel: 0.0,

@@ -300,3 +300,78 @@ mod tests {
         assert_eq!(background_offset(&cur, &bg, 5, 1, &mut h), 11.0);
     }
 }
+
+/// 3x3 box smoothing (vigil mode): averages sensor noise down by a factor of 3 before
+/// differencing, so a low-contrast target clears a threshold the noise does not. The
+/// border rows are copied and the border columns averaged along the column only.
+/// `rows` is scratch.
+pub fn box_smooth(src: &[u8], dst: &mut [u8], width: usize, rows: &mut Vec<u16>) {
+    let height = src.len() / width;
+    if width < 3 || height < 3 {
+        dst.copy_from_slice(src);
+        return;
+    }
+    // Horizontal 3-sums of every row, into `rows` (height * width).
+    rows.clear();
+    rows.resize(width * height, 0);
+    for (s, r) in src.chunks_exact(width).zip(rows.chunks_exact_mut(width)) {
+        r[0] = 3 * u16::from(s[0]);
+        r[width - 1] = 3 * u16::from(s[width - 1]);
+        for ((o, a), (b, c)) in r[1..width - 1]
+            .iter_mut()
+            .zip(&s[..width - 2])
+            .zip(s[1..width - 1].iter().zip(&s[2..]))
+        {
+            *o = u16::from(*a) + u16::from(*b) + u16::from(*c);
+        }
+    }
+    dst[..width].copy_from_slice(&src[..width]);
+    dst[(height - 1) * width..].copy_from_slice(&src[(height - 1) * width..]);
+    for y in 1..height - 1 {
+        let (up, mid, down) = (
+            &rows[(y - 1) * width..][..width],
+            &rows[y * width..][..width],
+            &rows[(y + 1) * width..][..width],
+        );
+        let out = &mut dst[y * width..][..width];
+        for (o, ((&a, &b), &c)) in out.iter_mut().zip(up.iter().zip(mid).zip(down)) {
+            // (sum + 4) / 9 in fixed point: 7282 / 65536 = 1 / 9.0.
+            *o = ((u32::from(a) + u32::from(b) + u32::from(c) + 4) * 7282 >> 16) as u8;
+        }
+    }
+}
+
+#[cfg(test)]
+mod smooth_tests {
+    use super::*;
+
+    #[test]
+    fn box_smooth_averages_the_interior() {
+        let mut src = vec![9u8; 25];
+        src[12] = 90;
+        let mut dst = vec![0u8; 25];
+        let mut rows = Vec::new();
+        box_smooth(&src, &mut dst, 5, &mut rows);
+        // (8 * 9 + 90) / 9 = 18 at the centre and its neighbours.
+        assert_eq!(dst[12], 18);
+        assert_eq!(dst[6], 18);
+        assert_eq!(dst[0], 9);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn matches_naive_mean(w in 3usize..10, h in 3usize..10, px in proptest::collection::vec(0u8..=255, 100)) {
+            let src = &px[..w * h];
+            let mut dst = vec![0u8; w * h];
+            let mut rows = Vec::new();
+            box_smooth(src, &mut dst, w, &mut rows);
+            for y in 1..h - 1 {
+                for x in 1..w - 1 {
+                    let mut s = 0u32;
+                    for dy in 0..3 { for dx in 0..3 { s += u32::from(src[(y + dy - 1) * w + x + dx - 1]); } }
+                    proptest::prop_assert_eq!(u32::from(dst[y * w + x]), (s + 4) / 9);
+                }
+            }
+        }
+    }
+}

@@ -18,6 +18,7 @@ pub mod morph;
 pub mod regions;
 pub mod template;
 pub mod track;
+pub mod train;
 pub mod types;
 
 pub use classifier::{ClassModel, ClassifierModel, Feature, Features, ModelError};
@@ -84,6 +85,11 @@ struct Buffers {
     cur: Vec<u8>,
     prev1: Vec<u8>,
     prev2: Vec<u8>,
+    /// The same, smoothed (vigil mode differences these).
+    scur: Vec<u8>,
+    sprev1: Vec<u8>,
+    sprev2: Vec<u8>,
+    rows: Vec<u16>,
     /// Previous frames available (0, 1 or 2).
     history: usize,
     motion: Vec<u8>,
@@ -296,6 +302,9 @@ impl Core {
             &mut b.cur,
             &mut b.prev1,
             &mut b.prev2,
+            &mut b.scur,
+            &mut b.sprev1,
+            &mut b.sprev2,
             &mut b.motion,
             &mut b.moving,
             &mut b.protect,
@@ -332,9 +341,23 @@ impl Core {
     /// previous frame, or the global change guard fired).
     fn difference(&mut self, seq: u64) -> bool {
         let cfg = &self.config.difference;
+        let vigil = self.config.mode == Mode::Vigil;
         let b = &mut self.buf;
+        if vigil {
+            if self.config.background.smooth {
+                difference::box_smooth(&b.cur, &mut b.scur, b.width, &mut b.rows);
+            } else {
+                b.scur.copy_from_slice(&b.cur);
+            }
+        }
+        // vigil differences smoothed frames, the paper raw ones.
+        let (dc, dp1, dp2) = if vigil {
+            (&b.scur, &b.sprev1, &b.sprev2)
+        } else {
+            (&b.cur, &b.prev1, &b.prev2)
+        };
         if !b.background_ready {
-            difference::init_background(&b.cur, &mut b.background);
+            difference::init_background(dc, &mut b.background);
             b.background_ready = true;
             b.background_frames = 1;
         }
@@ -342,13 +365,7 @@ impl Core {
             b.motion.fill(0);
             return false;
         }
-        difference::diff_histogram(
-            &b.cur,
-            &b.prev1,
-            b.width,
-            NOISE_ROW_STEP,
-            &mut self.noise_hist,
-        );
+        difference::diff_histogram(dc, dp1, b.width, NOISE_ROW_STEP, &mut self.noise_hist);
         let estimate = difference::sigma_from_histogram(&self.noise_hist);
         let t = match cfg.threshold {
             Threshold::Fixed(t) => t,
@@ -370,7 +387,7 @@ impl Core {
                 frame_seq: seq,
                 target: None,
             });
-            difference::reset_background(&b.cur, &mut b.background);
+            difference::reset_background(dc, &mut b.background);
             b.background_frames = 1;
             b.motion.fill(0);
             return false;
@@ -383,7 +400,7 @@ impl Core {
         stats.noise_sigma = sigma;
         let level = difference::threshold_level(t);
         match self.config.mode {
-            Mode::Paper => difference::two_frame(&b.cur, &b.prev1, level, &mut b.motion),
+            Mode::Paper => difference::two_frame(dc, dp1, level, &mut b.motion),
             Mode::Vigil => {
                 let bc = &self.config.background;
                 // The difference image's sigma is the sensor's times sqrt(2); I - B has the
@@ -391,7 +408,7 @@ impl Core {
                 let tb = (bc.k * sigma / std::f32::consts::SQRT_2).max(bc.threshold_floor);
                 let offset = if bc.compensate_offset {
                     difference::background_offset(
-                        &b.cur,
+                        dc,
                         &b.background,
                         b.width,
                         OFFSET_ROW_STEP,
@@ -400,7 +417,7 @@ impl Core {
                 } else {
                     0.0
                 };
-                let prev2 = if b.history >= 2 { &b.prev2 } else { &b.prev1 };
+                let prev2 = if b.history >= 2 { dp2 } else { dp1 };
                 // A fresh background is the running mean of the frames so far, so targets
                 // present in the first frame leave ghosts for a few frames, not for 1/rate.
                 b.background_frames = b.background_frames.saturating_add(1);
@@ -413,8 +430,8 @@ impl Core {
                 };
                 self.learn_rate = step.rate;
                 difference::three_frame_foreground(
-                    &b.cur,
-                    &b.prev1,
+                    dc,
+                    dp1,
                     prev2,
                     &b.background,
                     &mut b.motion,
@@ -490,7 +507,7 @@ impl Core {
             }
         });
         difference::learn_background(
-            &b.cur,
+            &b.scur,
             &b.moving,
             &b.frozen,
             &b.protect,
@@ -704,6 +721,8 @@ impl Core {
         let b = &mut self.buf;
         std::mem::swap(&mut b.prev2, &mut b.prev1);
         std::mem::swap(&mut b.prev1, &mut b.cur);
+        std::mem::swap(&mut b.sprev2, &mut b.sprev1);
+        std::mem::swap(&mut b.sprev1, &mut b.scur);
         b.history = (b.history + 1).min(2);
     }
 
@@ -715,6 +734,11 @@ impl Core {
                 self.output.targets.push(target);
             }
         }
+    }
+
+    /// The output of the last frame processed.
+    pub fn output(&self) -> &CoreOutput {
+        &self.output
     }
 
     /// Live tracks (for tests and tools).

@@ -136,6 +136,7 @@ pub struct Core {
     matches: Vec<u32>,
     nearest: Vec<u32>,
     spare_targets: Vec<Target>,
+    spare_templates: Vec<template::Template>,
     output: CoreOutput,
 }
 
@@ -163,6 +164,7 @@ impl Core {
             matches: Vec::new(),
             nearest: Vec::new(),
             spare_targets: Vec::new(),
+            spare_templates: Vec::new(),
             output: CoreOutput::default(),
         }
     }
@@ -592,7 +594,16 @@ impl Core {
                 });
             }
         }
-        self.tracks.retain(|t| !t.lost);
+        // Lost tracks give their template buffers back for the next new track.
+        let mut k = 0;
+        while k < self.tracks.len() {
+            if self.tracks[k].lost {
+                let t = self.tracks.remove(k);
+                self.spare_templates.push(t.template);
+            } else {
+                k += 1;
+            }
+        }
     }
 
     /// Stage 4: temporal consistency of the regions no track explains (§3.1), and
@@ -671,6 +682,7 @@ impl Core {
         let id = self.next_id;
         self.next_id += 1;
         let crop = self.config.tracking.motion_crop && self.config.mode == Mode::Paper;
+        let template = self.spare_templates.pop().unwrap_or_default();
         let t = Track::new(
             id,
             class,
@@ -678,7 +690,7 @@ impl Core {
             self.planes(),
             &self.config.tracking,
             crop,
-            seq,
+            template,
         );
         let target = snapshot(&mut self.spare_targets, &t);
         self.output.events.push(Event {

@@ -199,16 +199,14 @@ impl Track {
         planes: Planes,
         tc: &TrackingConfig,
         crop: bool,
-        seq: u64,
+        mut template: Template,
     ) -> Self {
-        let _ = seq;
         let c = if crop {
             Crop::from_velocity(p.velocity.0, p.velocity.1)
         } else {
             Crop::default()
         };
         let bbox = FBox::of_region(&p.region).cropped(c);
-        let mut template = Template::default();
         let (l, t) = (bbox.left as i32, bbox.top as i32);
         template.train(
             planes,

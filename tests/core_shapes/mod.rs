@@ -162,3 +162,31 @@ covariance = [[0.3, 0.0], [0.0, 0.02]]
     )
     .unwrap()
 }
+
+/// A Y4M (mono) clip of `frames` frames of `shapes`, and its ground truth in
+/// MOTChallenge form (ids 1.., class 1 = person, 3 = vehicle).
+pub fn clip(width: usize, height: usize, shapes: &[Shape], frames: u32) -> (Vec<u8>, String) {
+    let mut y4m = format!("YUV4MPEG2 W{width} H{height} F15:1 Ip A1:1 Cmono\n").into_bytes();
+    let mut gt = String::new();
+    for n in 0..frames {
+        y4m.extend_from_slice(b"FRAME\n");
+        y4m.extend_from_slice(&render(width, height, shapes, n, 3, 0));
+        for (k, s) in shapes.iter().enumerate() {
+            let (x, y) = s.position(n, width, height);
+            let (x0, y0) = (x.round().max(0.0), y.round().max(0.0));
+            let x1 = (x.round() + s.w as f32).min(width as f32);
+            let y1 = (y.round() + s.h as f32).min(height as f32);
+            if x1 > x0 && y1 > y0 {
+                let class = if s.kind == Kind::Person { 1 } else { 3 };
+                gt.push_str(&format!(
+                    "{},{},{x0},{y0},{},{},1,{class},1\n",
+                    n + 1,
+                    k + 1,
+                    x1 - x0,
+                    y1 - y0
+                ));
+            }
+        }
+    }
+    (y4m, gt)
+}

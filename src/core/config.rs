@@ -104,8 +104,9 @@ pub struct BackgroundConfig {
     /// Do not learn the background inside the boxes of tracked targets, so a target that
     /// stops (a parked car) stays in the motion image instead of fading into the background.
     pub freeze_tracked: bool,
-    /// A tracked target that stands still longer than this (frames) is learnt into the
-    /// background after all (0 = never).
+    /// A tracked target not seen moving (no moving region matched) for longer than this
+    /// (frames), unless it has stopped and is matched well where it stands, is learnt into
+    /// the background after all (0 = freeze for as long as it is tracked).
     pub max_freeze_frames: u32,
     /// Remove a global brightness offset (the median of I - B) before thresholding, so a
     /// slow illumination change is not motion.
@@ -120,7 +121,7 @@ impl Default for BackgroundConfig {
             k: 4.0,
             threshold_floor: 5.0,
             freeze_tracked: true,
-            max_freeze_frames: 900,
+            max_freeze_frames: 45,
             compensate_offset: true,
         }
     }
@@ -196,9 +197,10 @@ pub struct TrackingConfig {
     pub candidate_gate: f32,
     /// A target without a good match for this many frames is lost.
     pub lost_after: u32,
-    /// A target whose box has had no motion support (a motion region matched, or motion
-    /// pixels inside its box) for this many frames is lost, so R(0) on static background
-    /// cannot keep a track alive forever (vigil mode only; 0 disables).
+    /// A target without motion support for this many frames is lost, so R(0) on static
+    /// background cannot keep a track alive forever. Support is a matched motion region
+    /// that moves (three-frame differencing), or, for a target that has stopped, a good
+    /// match where it stands (vigil mode only; 0 disables).
     pub motion_support_frames: u32,
     /// A target that has not moved (no region of it moving by three-frame differencing)
     /// for this many frames is lost and its pixels learnt into the background: a parked
@@ -225,7 +227,7 @@ impl Default for TrackingConfig {
             candidate_gate: 1.0,
             lost_after: 8,
             motion_support_frames: 20,
-            max_still_frames: 450,
+            max_still_frames: 150,
             motion_crop: true,
             template_max_side: 24,
             stop_speed: 0.3,

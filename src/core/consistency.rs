@@ -45,6 +45,8 @@ pub struct Potential {
     pub start: (f32, f32),
     /// Largest distance of the centroid from where it was first seen (px).
     pub travel: f32,
+    /// Length of the centroid's path (px): with `travel`, tells walking from swaying.
+    pub path: f32,
     /// Centroid change on the last frame (px/frame).
     pub velocity: (f32, f32),
 }
@@ -65,13 +67,26 @@ impl Potential {
             first_seq: seq,
             start: (region.cx, region.cy),
             travel: 0.0,
+            path: 0.0,
             velocity: (0.0, 0.0),
+        }
+    }
+
+    /// Distance from where it was first seen over the length of the path it took there
+    /// (1 for a straight walk; swaying foliage goes back and forth and scores low).
+    pub fn straightness(&self) -> f32 {
+        let net = (self.region.cx - self.start.0).hypot(self.region.cy - self.start.1);
+        if self.path <= 0.0 {
+            0.0
+        } else {
+            net / self.path
         }
     }
 
     /// The potential target persisted into `region`.
     pub fn extend(&mut self, region: Region, features: Features, class: Option<TargetClass>) {
         self.velocity = (region.cx - self.region.cx, region.cy - self.region.cy);
+        self.path += self.velocity.0.hypot(self.velocity.1);
         self.region = region;
         self.features = features;
         if let Some(c) = class {

@@ -73,6 +73,9 @@ pub enum CoreError {
 const NOISE_ROW_STEP: usize = 4;
 /// Rows sampled for the global brightness offset.
 const OFFSET_ROW_STEP: usize = 8;
+/// Least straightness (distance over path length) of a potential target classified in
+/// vigil mode.
+const MIN_STRAIGHTNESS: f32 = 0.4;
 /// Learning rate of ghost regions (* 4096): half a frame's worth, so a ghost is gone in a
 /// few frames.
 const GHOST_RATE: i32 = 2048;
@@ -669,6 +672,9 @@ impl Core {
             // A ghost split off a target (or a stopped object nobody tracks) persists but
             // does not move: in vigil mode the region must be moving when promoted.
             let moving = !vigil || p.region.is_moving();
+            // Foliage sways: it travels, but back and forth.
+            let straight = !vigil || p.straightness() >= MIN_STRAIGHTNESS;
+            let moving = moving && straight;
             if ready && moving && class != TargetClass::Other && p.travel >= min_travel {
                 let p = self.potentials.swap_remove(k);
                 self.promote(p, class, share, seq);
@@ -716,7 +722,12 @@ impl Core {
             return;
         }
         for t in &self.tracks {
-            if bc.max_freeze_frames > 0 && t.still_frames > bc.max_freeze_frames {
+            // A target not seen moving for a while, and not standing where it is matched
+            // well (a parked car), is left to the background: a frozen box whose content
+            // drifts from the background (light changing) would otherwise stay foreground
+            // and keep a stale track alive.
+            let parked = t.motion == Motion::Stationary && t.since_good == 0;
+            if bc.max_freeze_frames > 0 && t.since_moving > bc.max_freeze_frames && !parked {
                 continue;
             }
             let Some((x0, y0, x1, y1)) = t.pixel_box(b.width, b.height, 2) else {

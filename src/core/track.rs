@@ -332,10 +332,14 @@ impl Track {
             self.since_good += 1;
         }
         if vigil {
-            let supported = m.region.is_some() || self.motion_share(p) >= 0.15;
-            self.since_support = if supported { 0 } else { self.since_support + 1 };
+            // Motion support: a matched region that moves. A target that has stopped
+            // (a car at a crossing) is supported by a good match where it stands, for up
+            // to `max_still_frames`.
             let moving = region.is_some_and(|r| r.is_moving());
             self.since_moving = if moving { 0 } else { self.since_moving + 1 };
+            let parked = self.motion == Motion::Stationary && good;
+            let supported = moving || parked;
+            self.since_support = if supported { 0 } else { self.since_support + 1 };
         }
         self.push_trajectory();
         let mut events = [None, None];
@@ -376,28 +380,6 @@ impl Track {
                 Some(EventKind::TargetMoving)
             }
             _ => None,
-        }
-    }
-
-    /// Share of motion pixels in the box (sampled every other pixel).
-    fn motion_share(&self, p: Planes) -> f32 {
-        let Some((x0, y0, x1, y1)) = self.pixel_box(p.width, p.height, 0) else {
-            return 0.0;
-        };
-        let (mut set, mut all) = (0u32, 0u32);
-        for y in (y0..y1).step_by(2) {
-            for &m in p.motion[y * p.width + x0..y * p.width + x1]
-                .iter()
-                .step_by(2)
-            {
-                set += u32::from(m);
-                all += 1;
-            }
-        }
-        if all == 0 {
-            0.0
-        } else {
-            set as f32 / all as f32
         }
     }
 

@@ -1,0 +1,138 @@
+//! Speed of the vision core per stage and whole, at four frame sizes, on a moving-shape
+//! scene with 8 tracked targets (5 people, 3 cars, scaled to the frame, bouncing so they
+//! stay in view). Frames are rendered before timing. Stage times are the core's own (its
+//! Stopwatch), summed over the measured frames, so every stage is timed in the real
+//! pipeline with real tracks.
+
+use std::time::{Duration, Instant};
+
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use vigil::core::{ClassifierModel, Core, CoreConfig, StageTimes, Stopwatch};
+use vigil::frame::Frame;
+
+#[path = "../tests/core_shapes/mod.rs"]
+mod core_shapes;
+
+use core_shapes::{Shape, render};
+
+struct Clock(Instant);
+
+impl Stopwatch for Clock {
+    fn now_ns(&self) -> u64 {
+        self.0.elapsed().as_nanos() as u64
+    }
+}
+
+const SIZES: [(usize, usize); 4] = [(320, 240), (640, 480), (1280, 720), (1920, 1080)];
+const FRAMES: u32 = 24;
+
+fn scene(w: usize, h: usize) -> Vec<Frame> {
+    let k = w as f32 / 320.0;
+    let mut shapes = vec![
+        Shape::person(20.0, 150.0, 1.5),
+        Shape::person(200.0, 190.0, -1.2),
+        Shape::person(120.0, 110.0, 1.0),
+        Shape::person(280.0, 205.0, -1.6),
+        Shape::person(60.0, 90.0, 0.8),
+        Shape::car(60.0, 20.0, 2.0),
+        Shape::car(250.0, 50.0, -2.4),
+        Shape::car(150.0, 130.0, 1.8),
+    ];
+    for s in &mut shapes {
+        s.x *= k;
+        s.y *= k;
+        s.vx *= k;
+        s.w = (s.w as f32 * k) as u32;
+        s.h = (s.h as f32 * k) as u32;
+        s.bounce = true;
+    }
+    // Forward then backward, so cycling the frames is smooth motion.
+    let order = (0..FRAMES).chain((0..FRAMES).rev());
+    order
+        .enumerate()
+        .map(|(i, n)| Frame::from_vec(w, h, render(w, h, &shapes, n, 3, 0), i as u64).unwrap())
+        .collect()
+}
+
+fn model() -> ClassifierModel {
+    ClassifierModel::from_toml_str(
+        r#"
+features = ["log_area", "aspect"]
+reject_distance = 4.0
+[[class]]
+class = "human"
+mean = [-1.0, 2.6]
+covariance = [[0.5, 0.0], [0.0, 0.5]]
+[[class]]
+class = "vehicle"
+mean = [0.4, 0.47]
+covariance = [[0.5, 0.0], [0.0, 0.03]]
+"#,
+    )
+    .unwrap()
+}
+
+/// A core that has run the scene long enough to track its targets.
+fn warm_core(config: &CoreConfig, frames: &[Frame]) -> Core {
+    let mut core = Core::new(config.clone(), model());
+    let clock = Clock(Instant::now());
+    for _ in 0..3 {
+        for f in frames {
+            core.process(f, &clock).unwrap();
+        }
+    }
+    core
+}
+
+fn bench_core(c: &mut Criterion) {
+    for (mode, config) in [
+        ("vigil", CoreConfig::default()),
+        ("paper", CoreConfig::paper()),
+    ] {
+        let mut group = c.benchmark_group(format!("core-{mode}"));
+        group.sample_size(20);
+        for &(w, h) in &SIZES {
+            let frames = scene(w, h);
+            let size = format!("{w}x{h}");
+            group.throughput(Throughput::Elements(1));
+            let mut core = warm_core(&config, &frames);
+            eprintln!(
+                "{mode} {size}: {} targets tracked",
+                core.output().targets.len()
+            );
+            let clock = Clock(Instant::now());
+            let mut i = 0usize;
+            group.bench_function(BenchmarkId::new("whole", &size), |b| {
+                b.iter(|| {
+                    let out = core.process(&frames[i % frames.len()], &clock).unwrap();
+                    i += 1;
+                    out.targets.len()
+                })
+            });
+            type Pick = fn(&StageTimes) -> u64;
+            let stages: [(&str, Pick); 4] = [
+                ("difference", |t| t.difference_ns),
+                ("regions", |t| t.regions_ns),
+                ("track", |t| t.track_ns),
+                ("classify", |t| t.classify_ns),
+            ];
+            for (name, pick) in stages {
+                group.bench_function(BenchmarkId::new(name, &size), |b| {
+                    b.iter_custom(|iters| {
+                        let mut ns = 0;
+                        for _ in 0..iters {
+                            let out = core.process(&frames[i % frames.len()], &clock).unwrap();
+                            ns += pick(&out.stats.times);
+                            i += 1;
+                        }
+                        Duration::from_nanos(ns)
+                    })
+                });
+            }
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench_core);
+criterion_main!(benches);

@@ -64,7 +64,8 @@ pub struct DifferenceConfig {
     pub k: f32,
     /// Lowest T the auto threshold may choose (grey levels). Compressed video has blocky,
     /// spatially correlated noise that the median underestimates, so k * sigma alone is too
-    /// low there.
+    /// low there. (vigil mode differences smoothed frames, whose noise is a third: its
+    /// default floor is 4; paper mode's is 8.)
     pub threshold_floor: f32,
     /// Weight of each frame's sigma estimate in its running average (0-1; 1 = no smoothing).
     pub sigma_smoothing: f32,
@@ -79,7 +80,7 @@ impl Default for DifferenceConfig {
         DifferenceConfig {
             threshold: Threshold::default(),
             k: 3.0,
-            threshold_floor: 8.0,
+            threshold_floor: 4.0,
             sigma_smoothing: 0.1,
             global_change_share: 0.35,
         }
@@ -90,6 +91,9 @@ impl Default for DifferenceConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct BackgroundConfig {
+    /// Smooth frames with a 3x3 box filter before differencing: noise drops threefold, so
+    /// thresholds can be low enough for low-contrast targets.
+    pub smooth: bool,
     /// Learning rate of the background, per frame (0-1). Pixels that three-frame
     /// differencing marks as moving are not learnt.
     pub learning_rate: f32,
@@ -100,8 +104,9 @@ pub struct BackgroundConfig {
     /// Do not learn the background inside the boxes of tracked targets, so a target that
     /// stops (a parked car) stays in the motion image instead of fading into the background.
     pub freeze_tracked: bool,
-    /// A tracked target that stands still longer than this (frames) is learnt into the
-    /// background after all (0 = never).
+    /// A tracked target not seen moving (no moving region matched) for longer than this
+    /// (frames), unless it has stopped and is matched well where it stands, is learnt into
+    /// the background after all (0 = freeze for as long as it is tracked).
     pub max_freeze_frames: u32,
     /// Remove a global brightness offset (the median of I - B) before thresholding, so a
     /// slow illumination change is not motion.
@@ -111,11 +116,12 @@ pub struct BackgroundConfig {
 impl Default for BackgroundConfig {
     fn default() -> Self {
         BackgroundConfig {
+            smooth: true,
             learning_rate: 0.04,
             k: 4.0,
-            threshold_floor: 10.0,
+            threshold_floor: 5.0,
             freeze_tracked: true,
-            max_freeze_frames: 900,
+            max_freeze_frames: 45,
             compensate_offset: true,
         }
     }
@@ -140,7 +146,7 @@ pub struct RegionsConfig {
 impl Default for RegionsConfig {
     fn default() -> Self {
         RegionsConfig {
-            open_iterations: 1,
+            open_iterations: 0,
             close_iterations: 2,
             min_area: 25,
             ignore: Vec::new(),
@@ -191,9 +197,10 @@ pub struct TrackingConfig {
     pub candidate_gate: f32,
     /// A target without a good match for this many frames is lost.
     pub lost_after: u32,
-    /// A target whose box has had no motion support (a motion region matched, or motion
-    /// pixels inside its box) for this many frames is lost, so R(0) on static background
-    /// cannot keep a track alive forever (vigil mode only; 0 disables).
+    /// A target without motion support for this many frames is lost, so R(0) on static
+    /// background cannot keep a track alive forever. Support is a matched motion region
+    /// that moves (three-frame differencing), or, for a target that has stopped, a good
+    /// match where it stands (vigil mode only; 0 disables).
     pub motion_support_frames: u32,
     /// A target that has not moved (no region of it moving by three-frame differencing)
     /// for this many frames is lost and its pixels learnt into the background: a parked
@@ -220,7 +227,7 @@ impl Default for TrackingConfig {
             candidate_gate: 1.0,
             lost_after: 8,
             motion_support_frames: 20,
-            max_still_frames: 450,
+            max_still_frames: 150,
             motion_crop: true,
             template_max_side: 24,
             stop_speed: 0.3,
@@ -254,11 +261,9 @@ impl CoreConfig {
     pub fn paper() -> Self {
         CoreConfig {
             mode: Mode::Paper,
-            // Two-frame differencing gives a moving edge strips a few pixels wide: an
-            // opening would erase them.
-            regions: RegionsConfig {
-                open_iterations: 0,
-                ..RegionsConfig::default()
+            difference: DifferenceConfig {
+                threshold_floor: 8.0,
+                ..DifferenceConfig::default()
             },
             classify: ClassifyConfig {
                 min_travel: 0.0,

@@ -18,6 +18,7 @@ pub mod morph;
 pub mod regions;
 pub mod template;
 pub mod track;
+pub mod train;
 pub mod types;
 
 pub use classifier::{ClassModel, ClassifierModel, Feature, Features, ModelError};
@@ -72,6 +73,9 @@ pub enum CoreError {
 const NOISE_ROW_STEP: usize = 4;
 /// Rows sampled for the global brightness offset.
 const OFFSET_ROW_STEP: usize = 8;
+/// Least straightness (distance over path length) of a potential target classified in
+/// vigil mode.
+const MIN_STRAIGHTNESS: f32 = 0.4;
 /// Learning rate of ghost regions (* 4096): half a frame's worth, so a ghost is gone in a
 /// few frames.
 const GHOST_RATE: i32 = 2048;
@@ -84,6 +88,11 @@ struct Buffers {
     cur: Vec<u8>,
     prev1: Vec<u8>,
     prev2: Vec<u8>,
+    /// The same, smoothed (vigil mode differences these).
+    scur: Vec<u8>,
+    sprev1: Vec<u8>,
+    sprev2: Vec<u8>,
+    rows: Vec<u16>,
     /// Previous frames available (0, 1 or 2).
     history: usize,
     motion: Vec<u8>,
@@ -130,6 +139,7 @@ pub struct Core {
     matches: Vec<u32>,
     nearest: Vec<u32>,
     spare_targets: Vec<Target>,
+    spare_templates: Vec<template::Template>,
     output: CoreOutput,
 }
 
@@ -157,6 +167,7 @@ impl Core {
             matches: Vec::new(),
             nearest: Vec::new(),
             spare_targets: Vec::new(),
+            spare_templates: Vec::new(),
             output: CoreOutput::default(),
         }
     }
@@ -296,6 +307,9 @@ impl Core {
             &mut b.cur,
             &mut b.prev1,
             &mut b.prev2,
+            &mut b.scur,
+            &mut b.sprev1,
+            &mut b.sprev2,
             &mut b.motion,
             &mut b.moving,
             &mut b.protect,
@@ -332,9 +346,23 @@ impl Core {
     /// previous frame, or the global change guard fired).
     fn difference(&mut self, seq: u64) -> bool {
         let cfg = &self.config.difference;
+        let vigil = self.config.mode == Mode::Vigil;
         let b = &mut self.buf;
+        if vigil {
+            if self.config.background.smooth {
+                difference::box_smooth(&b.cur, &mut b.scur, b.width, &mut b.rows);
+            } else {
+                b.scur.copy_from_slice(&b.cur);
+            }
+        }
+        // vigil differences smoothed frames, the paper raw ones.
+        let (dc, dp1, dp2) = if vigil {
+            (&b.scur, &b.sprev1, &b.sprev2)
+        } else {
+            (&b.cur, &b.prev1, &b.prev2)
+        };
         if !b.background_ready {
-            difference::init_background(&b.cur, &mut b.background);
+            difference::init_background(dc, &mut b.background);
             b.background_ready = true;
             b.background_frames = 1;
         }
@@ -342,13 +370,7 @@ impl Core {
             b.motion.fill(0);
             return false;
         }
-        difference::diff_histogram(
-            &b.cur,
-            &b.prev1,
-            b.width,
-            NOISE_ROW_STEP,
-            &mut self.noise_hist,
-        );
+        difference::diff_histogram(dc, dp1, b.width, NOISE_ROW_STEP, &mut self.noise_hist);
         let estimate = difference::sigma_from_histogram(&self.noise_hist);
         let t = match cfg.threshold {
             Threshold::Fixed(t) => t,
@@ -370,7 +392,7 @@ impl Core {
                 frame_seq: seq,
                 target: None,
             });
-            difference::reset_background(&b.cur, &mut b.background);
+            difference::reset_background(dc, &mut b.background);
             b.background_frames = 1;
             b.motion.fill(0);
             return false;
@@ -383,7 +405,7 @@ impl Core {
         stats.noise_sigma = sigma;
         let level = difference::threshold_level(t);
         match self.config.mode {
-            Mode::Paper => difference::two_frame(&b.cur, &b.prev1, level, &mut b.motion),
+            Mode::Paper => difference::two_frame(dc, dp1, level, &mut b.motion),
             Mode::Vigil => {
                 let bc = &self.config.background;
                 // The difference image's sigma is the sensor's times sqrt(2); I - B has the
@@ -391,7 +413,7 @@ impl Core {
                 let tb = (bc.k * sigma / std::f32::consts::SQRT_2).max(bc.threshold_floor);
                 let offset = if bc.compensate_offset {
                     difference::background_offset(
-                        &b.cur,
+                        dc,
                         &b.background,
                         b.width,
                         OFFSET_ROW_STEP,
@@ -400,7 +422,7 @@ impl Core {
                 } else {
                     0.0
                 };
-                let prev2 = if b.history >= 2 { &b.prev2 } else { &b.prev1 };
+                let prev2 = if b.history >= 2 { dp2 } else { dp1 };
                 // A fresh background is the running mean of the frames so far, so targets
                 // present in the first frame leave ghosts for a few frames, not for 1/rate.
                 b.background_frames = b.background_frames.saturating_add(1);
@@ -413,8 +435,8 @@ impl Core {
                 };
                 self.learn_rate = step.rate;
                 difference::three_frame_foreground(
-                    &b.cur,
-                    &b.prev1,
+                    dc,
+                    dp1,
                     prev2,
                     &b.background,
                     &mut b.motion,
@@ -490,7 +512,7 @@ impl Core {
             }
         });
         difference::learn_background(
-            &b.cur,
+            &b.scur,
             &b.moving,
             &b.frozen,
             &b.protect,
@@ -575,7 +597,16 @@ impl Core {
                 });
             }
         }
-        self.tracks.retain(|t| !t.lost);
+        // Lost tracks give their template buffers back for the next new track.
+        let mut k = 0;
+        while k < self.tracks.len() {
+            if self.tracks[k].lost {
+                let t = self.tracks.remove(k);
+                self.spare_templates.push(t.template);
+            } else {
+                k += 1;
+            }
+        }
     }
 
     /// Stage 4: temporal consistency of the regions no track explains (§3.1), and
@@ -641,6 +672,9 @@ impl Core {
             // A ghost split off a target (or a stopped object nobody tracks) persists but
             // does not move: in vigil mode the region must be moving when promoted.
             let moving = !vigil || p.region.is_moving();
+            // Foliage sways: it travels, but back and forth.
+            let straight = !vigil || p.straightness() >= MIN_STRAIGHTNESS;
+            let moving = moving && straight;
             if ready && moving && class != TargetClass::Other && p.travel >= min_travel {
                 let p = self.potentials.swap_remove(k);
                 self.promote(p, class, share, seq);
@@ -654,6 +688,7 @@ impl Core {
         let id = self.next_id;
         self.next_id += 1;
         let crop = self.config.tracking.motion_crop && self.config.mode == Mode::Paper;
+        let template = self.spare_templates.pop().unwrap_or_default();
         let t = Track::new(
             id,
             class,
@@ -661,7 +696,7 @@ impl Core {
             self.planes(),
             &self.config.tracking,
             crop,
-            seq,
+            template,
         );
         let target = snapshot(&mut self.spare_targets, &t);
         self.output.events.push(Event {
@@ -687,7 +722,12 @@ impl Core {
             return;
         }
         for t in &self.tracks {
-            if bc.max_freeze_frames > 0 && t.still_frames > bc.max_freeze_frames {
+            // A target not seen moving for a while, and not standing where it is matched
+            // well (a parked car), is left to the background: a frozen box whose content
+            // drifts from the background (light changing) would otherwise stay foreground
+            // and keep a stale track alive.
+            let parked = t.motion == Motion::Stationary && t.since_good == 0;
+            if bc.max_freeze_frames > 0 && t.since_moving > bc.max_freeze_frames && !parked {
                 continue;
             }
             let Some((x0, y0, x1, y1)) = t.pixel_box(b.width, b.height, 2) else {
@@ -704,6 +744,8 @@ impl Core {
         let b = &mut self.buf;
         std::mem::swap(&mut b.prev2, &mut b.prev1);
         std::mem::swap(&mut b.prev1, &mut b.cur);
+        std::mem::swap(&mut b.sprev2, &mut b.sprev1);
+        std::mem::swap(&mut b.sprev1, &mut b.scur);
         b.history = (b.history + 1).min(2);
     }
 
@@ -715,6 +757,11 @@ impl Core {
                 self.output.targets.push(target);
             }
         }
+    }
+
+    /// The output of the last frame processed.
+    pub fn output(&self) -> &CoreOutput {
+        &self.output
     }
 
     /// Live tracks (for tests and tools).

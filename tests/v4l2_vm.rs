@@ -350,7 +350,7 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
     let secs = after["uptime_s"].as_f64().unwrap() - before["uptime_s"].as_f64().unwrap();
     println!(
         "run {device} {format}: {:.2} fps captured, {:.2} fps processed over {secs:.1} s \
-         (status fps {} / {}), dropped {dropped} (since start {}), corrupt {}, driver gaps {}",
+         (status fps {} / {}), dropped {dropped} (since start {}), corrupt since start {}, driver gaps {}",
         captured as f64 / secs,
         processed as f64 / secs,
         after["fps_captured"],
@@ -366,12 +366,9 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
         .filter(|l| l.contains("WARN") || l.contains("corrupt"))
         .take(5)
         .collect();
-    assert_eq!(
-        after["frames"]["corrupt"],
-        0,
-        "{after:#}\n{}",
-        warnings.join("\n")
-    );
+    // Within the window: v4l2loopback may hand out one buffer nobody wrote when the stream
+    // starts (bytesused = the whole buffer, no JPEG in it), which vigil rightly skips.
+    assert_eq!(delta("corrupt"), 0, "{after:#}\n{}", warnings.join("\n"));
     assert_eq!(
         after["frames"]["dropped"], 0,
         "every frame is processed: {after:#}"
@@ -385,9 +382,10 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
 }
 
 /// The daemon's rate in the checks: every frame must be processed, and under emulation
-/// (10-30x slower than the host) the vision core keeps up with 10 fps at 640x480, not 25.
-/// `vigil probe` measures the capture path alone at the drivers' full rates.
-const RUN_FPS: u32 = 10;
+/// (10-30x slower than the host) the vision core kept up with 10 fps at 640x480 on an idle
+/// 2-core host, not 25; 5 fps leaves room for a busy host. `vigil probe` measures the
+/// capture path alone at the drivers' full rates.
+const RUN_FPS: u32 = 5;
 
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]

@@ -4,6 +4,8 @@
 # tests/v4l2_vm.rs inside, powers off, and exits with their status.
 #
 #   tests/v4l2-vm/run.sh [TEST-FILTER...]     (as root on Debian 12; installs what it needs)
+#   VIGIL_VM_CAPTURE_TESTDATA=1 tests/v4l2-vm/run.sh   saves new driver buffers into
+#                                                       testdata/v4l2/ instead of checking
 #
 # Design, and why:
 # * The guest's root is this machine's / over 9p (read-only, with a RAM overlay), so the
@@ -147,6 +149,11 @@ if [ ! -s "$feeds/bars-640x480.mjpg" ]; then
     ffmpeg -v error -y -f lavfi -i "$src" -t 2 -pix_fmt yuvj422p -c:v mjpeg -q:v 5 -f mjpeg \
         "$feeds/bars-640x480.mjpg"
 fi
+capture_testdata=${VIGIL_VM_CAPTURE_TESTDATA:-0}
+if [ "$capture_testdata" = 1 ] && [ ! -s "$feeds/testsrc-320x240.mjpg" ]; then
+    ffmpeg -v error -y -f lavfi -i testsrc2=size=320x240:rate=30 -t 1 -pix_fmt yuvj422p \
+        -c:v mjpeg -q:v 5 -f mjpeg "$feeds/testsrc-320x240.mjpg"
+fi
 
 # --- boot ------------------------------------------------------------------------------------
 out=$(mktemp -d "${TMPDIR:-/tmp}/vigil-v4l2-vm.XXXXXX")
@@ -159,9 +166,16 @@ trap 'rm -rf "$cache/last-run"; cp -r "$out" "$cache/last-run" 2>/dev/null; rm -
     echo "export VIGIL_VM=1 VIGIL_VM_FEEDER=$feeder VIGIL_VM_FEEDS=$feeds VIGIL_VM_OUT=$out"
     echo "export VIGIL_BIN=$bindir/vigil"
     echo "cd $root"
-    printf 'exec %q --ignored --test-threads=1 --nocapture' "$checks"
-    printf ' %q' "$@"
-    echo
+    if [ "$capture_testdata" = 1 ]; then
+        echo "mkdir -p $out/testdata"
+        echo "$feeder /dev/video9 MJPG 320 240 30 $feeds/testsrc-320x240.mjpg >/dev/null &"
+        echo "sleep 1"
+        echo "exec sh $here/guest/capture-testdata.sh $out/testdata /dev/video9"
+    else
+        printf 'exec %q --ignored --test-threads=1 --nocapture' "$checks"
+        printf ' %q' "$@"
+        echo
+    fi
 } >"$out/cmd"
 
 accel="-accel tcg,thread=multi -cpu max"
@@ -193,4 +207,10 @@ if [ ! -s "$out/rc" ]; then
 fi
 rc=$(cat "$out/rc")
 [ "$rc" = 0 ] || die "V4L2 checks failed in the VM (status $rc; log above), after ${elapsed}s"
+if [ "$capture_testdata" = 1 ]; then
+    cp "$out"/testdata/* "$root/testdata/v4l2/"
+    say "saved new driver buffers in testdata/v4l2/; regenerate the goldens with"
+    say "  VIGIL_REGEN_GOLDEN=1 cargo test --test convert_testdata"
+    exit 0
+fi
 say "all V4L2 checks passed in ${elapsed}s"

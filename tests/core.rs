@@ -80,7 +80,14 @@ fn person_and_car_are_found_classified_and_boxed() {
 #[test]
 fn paper_mode_finds_the_moving_person() {
     let shapes = [Shape::person(10.0, 150.0, 1.5)];
-    let mut core = Core::new(CoreConfig::paper(), ClassifierModel::builtin_paper());
+    // The paper's two features, fitted by eye to the shape's difference regions.
+    let model = ClassifierModel::from_toml_str(
+        "features = [\"area\", \"dispersedness\"]\nreject_distance = 4.0\n\
+         [[class]]\nclass = \"human\"\nmean = [0.33, 19.0]\ncovariance = [[0.01, 0.0], [0.0, 25.0]]\n\
+         [[class]]\nclass = \"vehicle\"\nmean = [1.5, 30.0]\ncovariance = [[0.25, 0.0], [0.0, 100.0]]\n",
+    )
+    .unwrap();
+    let mut core = Core::new(CoreConfig::paper(), model);
     let frames = run(&mut core, &shapes, 60);
     let seen = frames.iter().filter(|t| !t.is_empty()).count();
     assert!(

@@ -55,7 +55,7 @@ fn parse_feature(name: &str) -> anyhow::Result<Feature> {
 /// Runs the core over `clip` and collects the samples of every frame.
 fn clip_samples(
     core: &mut Core,
-    clip: &PathBuf,
+    clip: &std::path::Path,
     gt: &[GtRow],
     out: &mut Vec<Sample>,
 ) -> anyhow::Result<u64> {

@@ -344,6 +344,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)]
     fn inverse_is_inverse() {
         let m = vec![
             vec![4.0, 1.0, 0.5],
@@ -351,9 +352,9 @@ mod tests {
             vec![0.5, 0.2, 2.0],
         ];
         let inv = invert(&m).unwrap();
-        for i in 0..3 {
+        for (i, row) in m.iter().enumerate() {
             for j in 0..3 {
-                let s: f64 = (0..3).map(|k| m[i][k] * inv[k][j]).sum();
+                let s: f64 = (0..3).map(|k| row[k] * inv[k][j]).sum();
                 assert!((s - if i == j { 1.0 } else { 0.0 }).abs() < 1e-9);
             }
         }

@@ -116,18 +116,18 @@ pub fn mutual_proximity(
     matches.resize(n_prev, NONE);
     nearest.clear();
     nearest.resize(n_cur, NONE);
-    for j in 0..n_cur {
+    for (j, near) in nearest.iter_mut().enumerate() {
         let (c, g) = (cur(j), gate(j));
         let mut best = g * g;
         for i in 0..n_prev {
             let d = d2(prev(i), c);
             if d < best {
                 best = d;
-                nearest[j] = i as u32;
+                *near = i as u32;
             }
         }
     }
-    for i in 0..n_prev {
+    for (i, m) in matches.iter_mut().enumerate() {
         let p = prev(i);
         let mut best = (f32::INFINITY, NONE);
         for j in 0..n_cur {
@@ -137,7 +137,7 @@ pub fn mutual_proximity(
             }
         }
         if best.1 != NONE && nearest[best.1 as usize] == i as u32 {
-            matches[i] = best.1;
+            *m = best.1;
         }
     }
 }

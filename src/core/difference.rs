@@ -336,7 +336,7 @@ pub fn box_smooth(src: &[u8], dst: &mut [u8], width: usize, rows: &mut Vec<u16>)
         let out = &mut dst[y * width..][..width];
         for (o, ((&a, &b), &c)) in out.iter_mut().zip(up.iter().zip(mid).zip(down)) {
             // (sum + 4) / 9 in fixed point: 7282 / 65536 = 1 / 9.0.
-            *o = ((u32::from(a) + u32::from(b) + u32::from(c) + 4) * 7282 >> 16) as u8;
+            *o = (((u32::from(a) + u32::from(b) + u32::from(c) + 4) * 7282) >> 16) as u8;
         }
     }
 }

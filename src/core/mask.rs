@@ -134,7 +134,7 @@ pub fn build_mask(
             out[y * width + x0..y * width + x1].fill(0);
         }
     }
-    out.iter().any(|&v| v == 0)
+    out.contains(&0)
 }
 
 #[cfg(test)]

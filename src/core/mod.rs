@@ -334,7 +334,7 @@ impl Core {
     /// Moves the target snapshots of the last output back to the spare pool.
     fn recycle_output(&mut self) {
         let out = &mut self.output;
-        self.spare_targets.extend(out.targets.drain(..));
+        self.spare_targets.append(&mut out.targets);
         for e in out.events.drain(..) {
             if let Some(t) = e.target {
                 self.spare_targets.push(t);

@@ -64,6 +64,7 @@ impl Crop {
 }
 
 impl Template {
+    #[allow(clippy::too_many_arguments)]
     /// Trains the template on the `width x height` box at `(left, top)`: values from the
     /// image, weights from the motion image (1 where set), trailing strip cropped.
     pub fn train(

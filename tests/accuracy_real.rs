@@ -1,0 +1,147 @@
+//! The core on real footage in ../shared/data (see its README): MOTA/IDF1 and class
+//! accuracy on tud-campus and pets09-s3mf1, vehicle accuracy on cdnet-highway and the CDnet
+//! pixel F-measure of the motion image there (frames 470-1700, codes 85 and 170 ignored).
+//! Skipped, with a message, where the data or ffmpeg is absent. The data is never copied
+//! into the repository: clips are converted into a temporary folder.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use vigil::core::{ClassifierModel, Core, CoreConfig, NoStopwatch};
+use vigil::eval::{EvalOptions, evaluate};
+use vigil::mot::{MotBox, PredRow, parse_gt};
+use vigil::source::FrameSource;
+use vigil::source::y4m::{Y4mOptions, Y4mSource};
+
+fn data() -> Option<PathBuf> {
+    // VIGIL_DATA points elsewhere (a worktree whose parent has no shared/ folder).
+    let dir = std::env::var_os("VIGIL_DATA")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data"));
+    if !dir.join("README.md").exists() {
+        println!("skipped: {} is absent", dir.display());
+        return None;
+    }
+    if Command::new("ffmpeg").arg("-version").output().is_err() {
+        println!("skipped: ffmpeg is not installed");
+        return None;
+    }
+    Some(dir)
+}
+
+fn to_y4m(data: &Path, clip: &str, out: &Path) {
+    let status = Command::new(data.join("to-y4m"))
+        .arg(clip)
+        .arg(out)
+        .status()
+        .unwrap();
+    assert!(status.success(), "to-y4m {clip}");
+}
+
+/// Runs the core over the clip; calls `each` with the core after every frame.
+fn replay(y4m: &Path, mut each: impl FnMut(u64, &Core)) -> Vec<PredRow> {
+    let mut source = Y4mSource::open(y4m, Y4mOptions::default()).unwrap();
+    let mut core = Core::new(CoreConfig::default(), ClassifierModel::builtin());
+    let mut pred = Vec::new();
+    while let Some(frame) = source.next_frame().unwrap() {
+        let out = core.process(&frame, &NoStopwatch).unwrap();
+        for t in &out.targets {
+            pred.push(PredRow {
+                frame: frame.seq() + 1,
+                id: t.id,
+                bbox: MotBox {
+                    left: f64::from(t.bbox.left),
+                    top: f64::from(t.bbox.top),
+                    width: f64::from(t.bbox.width),
+                    height: f64::from(t.bbox.height),
+                },
+                conf: f64::from(t.confidence),
+                class: t.class.mot_class(),
+            });
+        }
+        each(frame.seq() + 1, &core);
+    }
+    pred
+}
+
+fn score(data: &Path, clip: &str) -> vigil::eval::Summary {
+    let dir = tempfile::tempdir().unwrap();
+    let y4m = dir.path().join("clip.y4m");
+    to_y4m(data, clip, &y4m);
+    let pred = replay(&y4m, |_, _| {});
+    let gt_text = std::fs::read_to_string(data.join(clip).join("gt.txt")).unwrap();
+    let gt = parse_gt(&gt_text, "gt.txt").unwrap();
+    let s = evaluate(&gt, &pred, &EvalOptions::default())
+        .unwrap()
+        .summary();
+    println!(
+        "{clip}: MOTA {:.3} IDF1 {:.3} precision {:.3} recall {:.3} person {:.3} vehicle {:.3}",
+        s.mota,
+        s.idf1,
+        s.precision,
+        s.recall,
+        s.classification.person_accuracy,
+        s.classification.vehicle_accuracy
+    );
+    s
+}
+
+#[test]
+fn tud_campus_and_pets09_tracking() {
+    let Some(data) = data() else { return };
+    let recalls: Vec<(&str, f64)> = ["tud-campus", "pets09-s3mf1"]
+        .into_iter()
+        .map(|clip| (clip, score(&data, clip).recall))
+        .collect();
+    // People are found at all (the bars are synthetic; these numbers are reported).
+    for (clip, recall) in recalls {
+        assert!(recall > 0.05, "{clip}: recall {recall:.3}");
+    }
+}
+
+fn read_png(path: &Path) -> Vec<u8> {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let channels = info.color_type.samples();
+    buf[..info.buffer_size()]
+        .iter()
+        .step_by(channels)
+        .copied()
+        .collect()
+}
+
+#[test]
+fn cdnet_highway_motion_image_and_vehicles() {
+    let Some(data) = data() else { return };
+    let s = score(&data, "cdnet-highway");
+    let dir = tempfile::tempdir().unwrap();
+    let y4m = dir.path().join("clip.y4m");
+    to_y4m(&data, "cdnet-highway", &y4m);
+    let gt_dir = data.join("cdnet-highway/groundtruth");
+    let (mut tp, mut fp, mut fn_) = (0u64, 0u64, 0u64);
+    replay(&y4m, |frame, core| {
+        if !(470..=1700).contains(&frame) {
+            return;
+        }
+        let gt = read_png(&gt_dir.join(format!("gt{frame:06}.png")));
+        for (&m, &g) in core.motion_image().iter().zip(&gt) {
+            match (g, m != 0) {
+                (85 | 170, _) => {}
+                (255, true) => tp += 1,
+                (255, false) => fn_ += 1,
+                (_, true) => fp += 1,
+                _ => {}
+            }
+        }
+    });
+    let precision = tp as f64 / (tp + fp).max(1) as f64;
+    let recall = tp as f64 / (tp + fn_).max(1) as f64;
+    let f = 2.0 * precision * recall / (precision + recall).max(1e-12);
+    println!(
+        "cdnet-highway motion image: precision {precision:.3} recall {recall:.3} F-measure {f:.3}"
+    );
+    assert!(f > 0.3, "F-measure {f:.3}");
+    assert!(s.recall > 0.05);
+}

@@ -69,6 +69,18 @@ impl Vigil {
         }
     }
 
+    fn config_path(&self) -> std::path::PathBuf {
+        self._dir.path().join("vigil.toml")
+    }
+
+    fn signal(&self, sig: &str) {
+        let ok = Command::new("kill")
+            .args([sig, &self.child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(ok.success());
+    }
+
     fn ws_url(&self, path: &str) -> String {
         format!("{}{path}", self.base.replace("http://", "ws://"))
     }
@@ -115,11 +127,7 @@ impl Vigil {
     /// SIGTERM; the exit status and how long it took.
     fn terminate(&mut self) -> (std::process::ExitStatus, Duration) {
         let t0 = Instant::now();
-        let ok = Command::new("kill")
-            .args(["-TERM", &self.child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(ok.success());
+        self.signal("-TERM");
         loop {
             if let Some(status) = self.child.try_wait().unwrap() {
                 return (status, t0.elapsed());
@@ -669,4 +677,34 @@ fn a_faulty_source_reconnects_and_makes_no_false_target() {
         }
     }
     assert!(later >= 1, "targets found after reconnecting: {kinds:?}");
+}
+
+#[test]
+fn sighup_applies_core_changes_live_and_refuses_a_bad_file() {
+    let v = Vigil::start("synthetic:car-crossing", "");
+    v.wait_status("auto threshold", Duration::from_secs(20), |s| {
+        s["frames"]["processed"].as_u64() > Some(5) && s["threshold"].as_f64() < Some(30.0)
+    });
+    let path = v.config_path();
+    let original = std::fs::read_to_string(&path).unwrap();
+    // A bad file changes nothing (and the daemon keeps running).
+    std::fs::write(
+        &path,
+        format!("{original}\n[core.difference]\nthreshold = \"high\"\n"),
+    )
+    .unwrap();
+    v.signal("-HUP");
+    std::thread::sleep(Duration::from_millis(500));
+    assert!(v.status()["threshold"].as_f64() < Some(30.0));
+    // A fixed threshold applies to the next frames, without a restart.
+    let good = original.replace(
+        "[api]",
+        "[core.difference]\nthreshold = 42.0\n[api]\njpeg_quality = 50",
+    );
+    std::fs::write(&path, good).unwrap();
+    v.signal("-HUP");
+    v.wait_status("threshold 42", Duration::from_secs(10), |s| {
+        s["threshold"].as_f64() == Some(42.0)
+    });
+    assert_eq!(v.status()["source"]["state"], "streaming");
 }

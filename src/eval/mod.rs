@@ -28,6 +28,7 @@ mod classes;
 mod clear;
 pub mod hungarian;
 mod identity;
+pub mod pixel;
 mod report;
 
 use std::collections::{BTreeMap, HashSet};

@@ -279,22 +279,8 @@ impl Builder {
 
     /// A pedestrian walking straight across at row `y`, entering at `t0`.
     fn walk_across(&mut self, y: f32, dir: f32, t0: f32, speed: f32) -> ActorDef {
-        let body = self.walker();
-        self.walk_across_as(body, y, dir, t0, speed)
-    }
-
-    fn walk_across_as(&mut self, w: Walker, y: f32, dir: f32, t0: f32, speed: f32) -> ActorDef {
-        let (x0, x1) = (
-            self.off_screen(y, 0.6, dir, true),
-            self.off_screen(y, 0.6, dir, false),
-        );
-        let secs = (x1 - x0).abs() / (speed * self.ppm(y));
-        ActorDef {
-            id: self.next_id(),
-            body: Body::Walker(w),
-            dir,
-            path: Path::start(t0, pt(x0, y)).to(t0 + secs, pt(x1, y), Ease::Linear),
-        }
+        let body = Body::Walker(self.walker());
+        self.across(body, 0.6, y, dir, t0, speed)
     }
 
     /// A pedestrian that reaches column `x` at time `t` walking at `speed` along row `y`.
@@ -304,11 +290,18 @@ impl Builder {
         self.walk_across(y, dir, t0, speed)
     }
 
+    /// A car driving through in `lane` (the far lane goes left, the near lane right).
     fn car_across(&mut self, lane: usize, t0: f32, speed: f32) -> ActorDef {
         let look = CarLook::random(&mut self.rng);
         let y = self.def.layout.lanes[lane];
         let dir = if lane == 0 { -1.0 } else { 1.0 };
         let half = look.length * 0.55;
+        self.across(Body::Car(look), half, y, dir, t0, speed)
+    }
+
+    /// `body` (`half` metres wide each side) crossing the whole view along row `y` at
+    /// `speed` metres per second, entering at `t0`.
+    fn across(&mut self, body: Body, half: f32, y: f32, dir: f32, t0: f32, speed: f32) -> ActorDef {
         let (x0, x1) = (
             self.off_screen(y, half, dir, true),
             self.off_screen(y, half, dir, false),
@@ -316,7 +309,7 @@ impl Builder {
         let secs = (x1 - x0).abs() / (speed * self.ppm(y));
         ActorDef {
             id: self.next_id(),
-            body: Body::Car(look),
+            body,
             dir,
             path: Path::start(t0, pt(x0, y)).to(t0 + secs, pt(x1, y), Ease::Linear),
         }
@@ -433,13 +426,7 @@ impl Builder {
         }
         let n = self.rng.int(5, 7);
         for _ in 0..n {
-            let side = self.any_side();
-            let y = self.walk_row(side);
-            let dir = self.rng.sign();
-            let t0 = self.rng.range(-4.0, 20.0);
-            let speed = self.rng.range(0.9, 1.8);
-            let a = self.walk_across(y, dir, t0, speed);
-            self.push(a);
+            self.random_walker((-4.0, 20.0), (0.9, 1.8));
         }
     }
 
@@ -538,7 +525,10 @@ impl Builder {
             (w * self.rng.range(0.6, 0.75), w * self.rng.range(0.25, 0.4))
         };
         self.pole_at(xp, hi);
-        let look = CarLook::random(&mut self.rng);
+        let look = CarLook {
+            driver: false,
+            ..CarLook::random(&mut self.rng)
+        };
         self.def.props.push(Prop::ParkedCar {
             foot_x: xc,
             foot_y: parking,
@@ -621,13 +611,15 @@ impl Builder {
         });
     }
 
-    fn one_walker(&mut self) {
+    /// A pedestrian on either pavement, either way, entering within `t0` seconds at a
+    /// speed within `speed` metres per second.
+    fn random_walker(&mut self, t0: (f32, f32), speed: (f32, f32)) {
         let side = self.any_side();
         let y = self.walk_row(side);
         let dir = self.rng.sign();
-        let t0 = self.rng.range(0.3, 2.0);
-        let speed = self.rng.range(1.0, 1.5);
-        let a = self.walk_across(y, dir, t0, speed);
+        let t0 = self.rng.range(t0.0, t0.1);
+        let v = self.rng.range(speed.0, speed.1);
+        let a = self.walk_across(y, dir, t0, v);
         self.push(a);
     }
 
@@ -643,14 +635,9 @@ impl Builder {
             t0: 0.0,
             t1: 30.0,
         };
-        self.one_walker();
+        self.random_walker((0.3, 2.0), (1.0, 1.5));
         // A second walker later, in the changed light.
-        let side = self.any_side();
-        let y = self.walk_row(side);
-        let dir = self.rng.sign();
-        let t0 = self.rng.range(12.0, 16.0);
-        let a = self.walk_across(y, dir, t0, 1.3);
-        self.push(a);
+        self.random_walker((12.0, 16.0), (1.1, 1.5));
     }
 
     fn distant_targets(&mut self) {
@@ -663,13 +650,7 @@ impl Builder {
         }
         let n = self.rng.int(3, 4);
         for _ in 0..n {
-            let side = self.any_side();
-            let y = self.walk_row(side);
-            let dir = self.rng.sign();
-            let t0 = self.rng.range(-10.0, 6.0);
-            let v = self.rng.range(1.0, 1.6);
-            let a = self.walk_across(y, dir, t0, v);
-            self.push(a);
+            self.random_walker((-10.0, 6.0), (1.0, 1.6));
         }
     }
 

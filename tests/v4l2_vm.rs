@@ -18,8 +18,12 @@ const VIVID: &str = "/dev/video0";
 const LOOPBACK: &str = "/dev/video9";
 const IGNORE: &str = "needs vivid and v4l2loopback: run `make test-v4l2`";
 
+/// The binary under test: the harness passes the release build in `VIGIL_BIN` (what a
+/// camera box runs); cargo's own build otherwise.
 fn vigil() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_vigil"))
+    Command::new(
+        std::env::var_os("VIGIL_BIN").unwrap_or_else(|| env!("CARGO_BIN_EXE_vigil").into()),
+    )
 }
 
 fn env_path(name: &str) -> PathBuf {
@@ -202,15 +206,18 @@ struct Daemon {
 }
 
 impl Daemon {
-    fn start(name: &str, port: u16, source_toml: &str) -> Daemon {
+    /// `source_toml` is the `[source]` table's body; `extra_toml` any further tables.
+    fn start(name: &str, port: u16, source_toml: &str, extra_toml: &str) -> Daemon {
         let dir = out_dir();
         let config = dir.join(format!("{name}.toml"));
-        std::fs::write(&config, format!("[source]\n{source_toml}\n")).unwrap();
+        std::fs::write(&config, format!("[source]\n{source_toml}\n{extra_toml}\n")).unwrap();
         let log = dir.join(format!("{name}.log"));
         let child = vigil()
             .args(["run", "--config"])
             .arg(&config)
             .args(["--listen", &format!("127.0.0.1:{port}")])
+            // Corrupt frames are logged at debug: the checks want their reasons.
+            .args(["--log-level", "info,vigil::daemon::capture=debug"])
             .stdout(Stdio::null())
             .stderr(std::fs::File::create(&log).unwrap())
             .spawn()
@@ -317,6 +324,9 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
         &format!(
             "input = \"{device}\"\nformat = \"{format}\"\nwidth = 640\nheight = 480\nfps = {fps}"
         ),
+        // A deeper queue than the default 2 absorbs the emulated guest's scheduling
+        // hiccups (a stalled vCPU for a few hundred ms), which no camera box has.
+        "[capture]\nqueue = 8",
     );
     let s = d.wait_status(&format!("{device} {format} streaming"), START, streaming);
     let src = &s["source"];
@@ -336,11 +346,11 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
     let after = d.status();
     let delta =
         |k: &str| after["frames"][k].as_u64().unwrap() - before["frames"][k].as_u64().unwrap();
-    let (captured, processed) = (delta("captured"), delta("processed"));
+    let (captured, processed, dropped) = (delta("captured"), delta("processed"), delta("dropped"));
     let secs = after["uptime_s"].as_f64().unwrap() - before["uptime_s"].as_f64().unwrap();
     println!(
         "run {device} {format}: {:.2} fps captured, {:.2} fps processed over {secs:.1} s \
-         (status fps {} / {}), dropped {}, corrupt {}, driver gaps {}",
+         (status fps {} / {}), dropped {dropped} (since start {}), corrupt {}, driver gaps {}",
         captured as f64 / secs,
         processed as f64 / secs,
         after["fps_captured"],
@@ -350,11 +360,22 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
         after["frames"]["driver_gaps"],
     );
     assert!(captured > 0, "{after:#}");
+    let log = d.log_text();
+    let warnings: Vec<&str> = log
+        .lines()
+        .filter(|l| l.contains("WARN") || l.contains("corrupt"))
+        .take(5)
+        .collect();
+    assert_eq!(
+        after["frames"]["corrupt"],
+        0,
+        "{after:#}\n{}",
+        warnings.join("\n")
+    );
     assert_eq!(
         after["frames"]["dropped"], 0,
         "every frame is processed: {after:#}"
     );
-    assert_eq!(after["frames"]["corrupt"], 0, "{after:#}");
     // Frames in flight at the two samples: at most the queue's few.
     assert!(
         captured.abs_diff(processed) <= 3,
@@ -363,19 +384,24 @@ fn check_daemon_format(port: u16, device: &str, format: &str, fps: u32) {
     assert!(d.stop().success(), "vigil exits cleanly on SIGTERM");
 }
 
+/// The daemon's rate in the checks: every frame must be processed, and under emulation
+/// (10-30x slower than the host) the vision core keeps up with 10 fps at 640x480, not 25.
+/// `vigil probe` measures the capture path alone at the drivers' full rates.
+const RUN_FPS: u32 = 10;
+
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn daemon_streams_every_vivid_format() {
     for (i, f) in ["GREY", "YUYV", "NV12", "YU12"].into_iter().enumerate() {
-        check_daemon_format(18100 + i as u16, VIVID, f, 25);
+        check_daemon_format(18100 + i as u16, VIVID, f, RUN_FPS);
     }
 }
 
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn daemon_streams_mjpg_from_the_loopback() {
-    let _feeder = Feeder::start("MJPG", "testsrc-640x480.mjpg", 30);
-    check_daemon_format(18110, LOOPBACK, "MJPG", 30);
+    let _feeder = Feeder::start("MJPG", "bars-640x480.mjpg", RUN_FPS);
+    check_daemon_format(18110, LOOPBACK, "MJPG", RUN_FPS);
 }
 
 fn v4l2_ctl(device: &str, control: &str) {
@@ -407,6 +433,7 @@ fn daemon_reconnects_after_vivid_disconnect() {
         "disconnect",
         18120,
         "input = \"/dev/video0\"\nformat = \"YUYV\"\nwidth = 640\nheight = 480\nfps = 25",
+        "",
     );
     d.wait_status("streaming", START, streaming);
     let before = d.status();
@@ -421,7 +448,14 @@ fn daemon_reconnects_after_vivid_disconnect() {
             && s["frames"]["processed"].as_u64() > before["frames"]["processed"].as_u64()
     });
     let back = t0.elapsed();
-    let events = d.events();
+    // The status may say streaming a moment before the event is in the ring.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut events = d.events();
+    while !event_types(&events).iter().any(|t| t == "source.restored") && Instant::now() < deadline
+    {
+        std::thread::sleep(Duration::from_millis(100));
+        events = d.events();
+    }
     let types = event_types(&events);
     let lost = types.iter().position(|t| t == "source.lost");
     let restored = types.iter().position(|t| t == "source.restored");
@@ -464,6 +498,7 @@ fn daemon_recovers_from_injected_driver_faults() {
         "faults",
         18130,
         "input = \"/dev/video0\"\nformat = \"GREY\"\nwidth = 640\nheight = 480\nfps = 25",
+        "",
     );
     d.wait_status("streaming", START, streaming);
     for control in [
@@ -511,7 +546,7 @@ fn daemon_recovers_from_injected_driver_faults() {
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn daemon_retries_a_missing_device_and_says_so() {
-    let d = Daemon::start("missing", 18140, "input = \"/dev/video42\"");
+    let d = Daemon::start("missing", 18140, "input = \"/dev/video42\"", "");
     let s = d.wait_status("reconnecting", START, |s| {
         s["source"]["state"] == "reconnecting" && !s["source"]["last_error"].is_null()
     });

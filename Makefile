@@ -2,7 +2,6 @@
 # `make test` passes every test. Both install missing prerequisites first (.ci/ensure-deps).
 
 CARGO ?= cargo
-DEMO_DIR ?= target/demo
 DEMO_SCENE ?= mixed-traffic
 DEMO_LISTEN ?= 127.0.0.1:8080
 

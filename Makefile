@@ -5,7 +5,7 @@ CARGO ?= cargo
 DEMO_DIR ?= target/demo
 DEMO_SCENE ?= mixed-traffic
 
-.PHONY: all build demo test lint bench deps-build deps-test
+.PHONY: all build demo test lint bench deps-build deps-test eval-real
 
 all: build
 
@@ -32,3 +32,9 @@ lint:
 
 bench: deps-build
 	$(CARGO) bench
+
+# Accuracy on the real clips in ../shared/data (skipped where absent) and on held-out
+# synthetic seeds, both core modes, as a markdown table (docs/results.md has the last one).
+eval-real: deps-test
+	$(CARGO) build
+	tests/support/eval-real.sh target/debug/vigil

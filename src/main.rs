@@ -32,6 +32,8 @@ enum Command {
     Eval(cli::eval::EvalArgs),
     /// Fit the classifier's class models to clips with ground truth.
     Train(cli::train::TrainArgs),
+    /// Score the core's motion image against CDnet pixel masks (precision, recall, F).
+    ScoreMotion(cli::score_motion::ScoreMotionArgs),
     /// Run the daemon: capture, vision core, HTTP/JSON and websocket API.
     Run(cli::run::RunArgs),
     /// Check a config file and report every error in it.
@@ -58,6 +60,7 @@ fn main() -> ExitCode {
         Command::Replay(args) => cli::replay::run(args),
         Command::Eval(args) => cli::eval::run(args),
         Command::Train(args) => cli::train::run(args),
+        Command::ScoreMotion(args) => cli::score_motion::run(args),
         Command::Run(args) => cli::run::run(args),
         Command::CheckConfig(args) => cli::check_config::run(args),
     };

@@ -5,5 +5,6 @@ pub mod check_config;
 pub mod eval;
 pub mod replay;
 pub mod run;
+pub mod score_motion;
 pub mod synth;
 pub mod train;

@@ -1,0 +1,113 @@
+#!/usr/bin/env bash
+# `make eval-real`: vigil's accuracy on real footage and on held-out synthetic seeds, in both
+# core modes, as one markdown table on standard output (progress on standard error).
+#
+#   tests/support/eval-real.sh [VIGIL]     VIGIL: the binary (default target/debug/vigil)
+#
+# Real clips come from ../shared/data beside the repository (override with VIGIL_DATA); they are converted to grey
+# Y4M once and cached under target/real/ (never copied into the repository). Without the
+# folder the real part is skipped with a message. Synthetic scenes use seeds 101-103
+# (override with SYNTH_SEEDS="..."), which no default was tuned on; SYNTH=0 skips them.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/../.." && pwd)
+vigil=${1:-$root/target/debug/vigil}
+export RUST_LOG=${RUST_LOG:-warn}
+data=${VIGIL_DATA:-$root/../shared/data}
+work=$root/target/real
+seeds=${SYNTH_SEEDS:-101 102 103}
+mkdir -p "$work"
+printf '[core]\nmode = "paper"\n' >"$work/paper.toml"
+printf '[core]\nmode = "vigil"\n' >"$work/vigil.toml"
+log() { echo "eval-real: $*" >&2; }
+
+# One row of `vigil eval --json` as "MOTA IDF1 person vehicle" (NaN as -).
+scores() {
+    python3 -c '
+import json, sys
+s = json.load(sys.stdin)
+c = s["classification"]
+f = lambda x: "-" if x is None else "%.3f" % x
+print(f(s["mota"]), f(s["idf1"]), f(c["person_accuracy"]), f(c["vehicle_accuracy"]))'
+}
+
+real_rows() {
+    if [ ! -d "$data" ]; then
+        log "no real footage at $data: real clips skipped"
+        return
+    fi
+    for clip in tud-campus pets09-s3mf1 cdnet-highway; do
+        y4m=$work/$clip.y4m
+        if [ ! -s "$y4m" ]; then
+            log "converting $clip"
+            "$data/to-y4m" "$clip" "$y4m.part" && mv "$y4m.part" "$y4m"
+        fi
+        for mode in paper vigil; do
+            log "$clip, $mode mode"
+            pred=$work/$clip-$mode.txt
+            "$vigil" replay "$y4m" --config "$work/$mode.toml" --mot "$pred"
+            read -r mota idf1 person vehicle < <("$vigil" eval --json --gt "$data/$clip/gt.txt" --pred "$pred" | scores)
+            fm=-
+            if [ "$clip" = cdnet-highway ]; then
+                fm=$("$vigil" score-motion "$y4m" --cdnet "$data/$clip" --config "$work/$mode.toml" --json |
+                    python3 -c 'import json,sys; print("%.3f" % json.load(sys.stdin)["f_measure"])')
+                accuracy=$vehicle
+            else
+                accuracy=$person
+            fi
+            echo "| $clip | $mode | $mota | $idf1 | $accuracy | $fm |"
+        done
+    done
+}
+
+synth_rows() {
+    local scenes
+    scenes=$("$vigil" synth --list | awk '{print $1}')
+    for mode in paper vigil; do
+        for scene in $scenes; do
+            log "synthetic $scene, $mode mode"
+            local args=()
+            for seed in $seeds; do
+                dir=$work/synth/$scene-$seed
+                [ -s "$dir/clip.y4m" ] || "$vigil" synth --scene "$scene" --seed "$seed" --out "$dir" >/dev/null
+                "$vigil" replay "$dir/clip.y4m" --config "$work/$mode.toml" --mot "$dir/pred-$mode.txt"
+                args+=(--gt "$dir/gt.txt" --pred "$dir/pred-$mode.txt")
+            done
+            echo "$scene $mode $(eval_combined "${args[@]}")"
+        done
+    done
+}
+
+# `vigil eval` over several sequences, combined counts, as "MOTA IDF1 person vehicle".
+eval_combined() {
+    if [ $# -eq 4 ]; then
+        "$vigil" eval --json "$@" | scores
+    else
+        "$vigil" eval --json "$@" | python3 -c 'import json,sys; print(json.dumps(json.load(sys.stdin)["combined"]))' | scores
+    fi
+}
+
+echo "Real footage (\`make eval-real\`; class accuracy: people on tud-campus and pets09-s3mf1,"
+echo "vehicles on cdnet-highway; F: CDnet pixel F-measure of the motion image, frames 470-1700)"
+echo
+echo "| clip | mode | MOTA | IDF1 | class accuracy | CDnet F |"
+echo "|---|---|---|---|---|---|"
+real_rows
+
+if [ "${SYNTH:-1}" != 0 ]; then
+    echo
+    echo "Synthetic scenes, seeds $seeds (counts summed over the seeds; mean: of the scenes)"
+    echo
+    echo "| scene | mode | MOTA | IDF1 | person accuracy | vehicle accuracy |"
+    echo "|---|---|---|---|---|---|"
+    synth_rows | python3 -c '
+import sys
+rows = [l.split() for l in sys.stdin if l.strip()]
+for mode in ("paper", "vigil"):
+    mine = [r for r in rows if r[1] == mode]
+    for r in mine:
+        print("| %s | %s | %s | %s | %s | %s |" % tuple(r))
+    def mean(i):
+        v = [float(r[i]) for r in mine if r[i] != "-"]
+        return "%.3f" % (sum(v) / len(v)) if v else "-"
+    print("| **mean** | %s | %s | %s | %s | %s |" % (mode, mean(2), mean(3), mean(4), mean(5)))'
+fi

@@ -146,7 +146,7 @@ fn highway_f(mode: &str) -> Option<f64> {
     Some(f)
 }
 
-// Floors: measured F on frames 470-1000 (paper 0.464, vigil 0.639) minus 0.06.
+// Floors: measured F on frames 470-1000 (paper 0.464, vigil 0.628) minus about 0.05.
 #[test]
 fn highway_motion_f_measure_holds_its_floor() {
     if data_dir().is_none() {

@@ -93,6 +93,20 @@ echo "| clip | mode | MOTA | IDF1 | class accuracy | CDnet F |"
 echo "|---|---|---|---|---|---|"
 real_rows
 
+# bgs-traffic has no ground truth: counts to judge by eye beside frames rendered from the
+# predictions. Its on-screen clock (top 25 rows) is an ignore zone.
+if [ -d "$data" ]; then
+    y4m=$work/bgs-traffic.y4m
+    [ -s "$y4m" ] || { "$data/to-y4m" bgs-traffic "$y4m.part" && mv "$y4m.part" "$y4m"; }
+    printf '[core]\nmode = "vigil"\n[core.regions]\nignore = [{ left = 0, top = 0, width = 320, height = 25 }]\n' >"$work/bgs-vigil.toml"
+    log "bgs-traffic, vigil mode"
+    "$vigil" replay "$y4m" --config "$work/bgs-vigil.toml" --mot "$work/bgs-traffic-vigil.txt"
+    echo
+    awk -F, '{ n++; ids[$2] = 1; if ($8 == 1) p++; else if ($8 == 3) v++ }
+        END { printf "bgs-traffic, vigil mode, clock masked (no ground truth): %d boxes (%d person, %d vehicle), %d ids\n", n, p, v, length(ids) }' \
+        "$work/bgs-traffic-vigil.txt"
+fi
+
 if [ "${SYNTH:-1}" != 0 ]; then
     echo
     echo "Synthetic scenes, seeds $seeds (counts summed over the seeds; mean: of the scenes)"

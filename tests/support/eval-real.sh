@@ -6,7 +6,7 @@
 #
 # Real clips come from ../shared/data beside the repository (override with VIGIL_DATA); they are converted to grey
 # Y4M once and cached under target/real/ (never copied into the repository). Without the
-# folder the real part is skipped with a message. Synthetic scenes use seeds 101-103
+# folder the real part is skipped with a message. Synthetic scenes use seeds 301-303
 # (override with SYNTH_SEEDS="..."), which no default was tuned on; SYNTH=0 skips them.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/../.." && pwd)
@@ -14,7 +14,7 @@ vigil=${1:-$root/target/debug/vigil}
 export RUST_LOG=${RUST_LOG:-warn}
 data=${VIGIL_DATA:-$root/../shared/data}
 work=$root/target/real
-seeds=${SYNTH_SEEDS:-101 102 103}
+seeds=${SYNTH_SEEDS:-301 302 303}
 mkdir -p "$work"
 printf '[core]\nmode = "paper"\n' >"$work/paper.toml"
 printf '[core]\nmode = "vigil"\n' >"$work/vigil.toml"

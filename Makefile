@@ -5,7 +5,7 @@ CARGO ?= cargo
 DEMO_SCENE ?= mixed-traffic
 DEMO_LISTEN ?= 127.0.0.1:8080
 
-.PHONY: all build demo test test-v4l2 lint bench deps-build deps-test
+.PHONY: all build demo test test-v4l2 lint bench deps-build deps-test eval-real
 
 all: build
 
@@ -35,3 +35,9 @@ lint:
 
 bench: deps-build
 	$(CARGO) bench
+
+# Accuracy on the real clips in ../shared/data (skipped where absent) and on held-out
+# synthetic seeds, both core modes, as a markdown table (docs/results.md has the last one).
+eval-real: deps-test
+	$(CARGO) build
+	tests/support/eval-real.sh target/debug/vigil

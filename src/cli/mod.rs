@@ -6,5 +6,6 @@ pub mod eval;
 pub mod probe;
 pub mod replay;
 pub mod run;
+pub mod score_motion;
 pub mod synth;
 pub mod train;

@@ -111,9 +111,9 @@ impl Template {
     /// Weighted NCC of the template with the image patch whose top-left is `(left, top)`.
     /// Samples outside the image do not count. Patches without structure (a uniformly
     /// shaded car) are scored on their mean difference instead, so they still match.
+    /// The scalar reference of [`Template::search`]'s fast path.
     pub fn score(&self, p: Planes, left: i32, top: i32) -> f32 {
-        let (mut sw, mut st, mut si, mut stt, mut sii, mut sti) =
-            (0f32, 0f32, 0f32, 0f32, 0f32, 0f32);
+        let mut sums = Sums::default();
         for j in 0..self.rows {
             let y = top + (j * self.step) as i32;
             if y < 0 || y >= p.height as i32 {
@@ -130,31 +130,64 @@ impl Template {
                 }
                 let t = trow[i];
                 let v = f32::from(row[x as usize]);
-                sw += w;
-                st += w * t;
-                si += w * v;
-                stt += w * t * t;
-                sii += w * v * v;
-                sti += w * t * v;
+                sums.sw += w;
+                sums.st += w * t;
+                sums.si += w * v;
+                sums.stt += w * t * t;
+                sums.sii += w * v * v;
+                sums.sti += w * t * v;
             }
         }
-        if sw < 1.0 {
-            return -1.0;
-        }
-        let (mt, mi) = (st / sw, si / sw);
-        let vt = stt / sw - mt * mt;
-        let vi = sii / sw - mi * mi;
-        if vt < MIN_VARIANCE || vi < MIN_VARIANCE {
-            let s = (1.0 - (mt - mi).abs() / 16.0).clamp(-1.0, 1.0);
-            let both_flat = vt < MIN_VARIANCE && vi < MIN_VARIANCE;
-            return if both_flat { s } else { 0.5 * s };
-        }
-        ((sti / sw - mt * mi) / (vt * vi).sqrt()).clamp(-1.0, 1.0)
+        sums.ncc()
     }
 
     /// The best-scoring top-left within `radius` samples of `(left, top)`: a coarse search
     /// at half the sample step, then a 1-pixel refinement.
+    ///
+    /// Scores [`LANES`] neighbouring positions of a search row at once, each lane summing
+    /// its samples in the reference's order, so the result is bit for bit that of
+    /// [`Template::search_reference`] (no floating-point reassociation).
     pub fn search(&self, p: Planes, left: i32, top: i32, radius: u32) -> (f32, i32, i32) {
+        let Some(samples) = Samples::of(self) else {
+            return self.search_reference(p, left, top, radius);
+        };
+        let coarse = (self.step as i32 / 2).max(1);
+        let reach = radius as i32 * self.step as i32;
+        let mut best = (f32::NEG_INFINITY, left, top);
+        let mut dy = -reach;
+        while dy <= reach {
+            let mut dx = -reach;
+            while dx <= reach {
+                let lanes = (((reach - dx) / coarse + 1) as usize).min(LANES);
+                let scores = self.score_lanes(&samples, p, left + dx, top + dy, coarse, lanes);
+                for (k, &s) in scores[..lanes].iter().enumerate() {
+                    if s > best.0 {
+                        best = (s, left + dx + k as i32 * coarse, top + dy);
+                    }
+                }
+                dx += coarse * lanes as i32;
+            }
+            dy += coarse;
+        }
+        if coarse > 1 {
+            let (_, bx, by) = best;
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    if dx == 0 && dy == 0 {
+                        continue;
+                    }
+                    let s = self.score_lanes(&samples, p, bx + dx, by + dy, 1, 1)[0];
+                    if s > best.0 {
+                        best = (s, bx + dx, by + dy);
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// [`Template::search`] by one [`Template::score`] per position: the reference.
+    pub fn search_reference(&self, p: Planes, left: i32, top: i32, radius: u32) -> (f32, i32, i32) {
         let coarse = (self.step as i32 / 2).max(1);
         let reach = radius as i32 * self.step as i32;
         let mut best = (f32::NEG_INFINITY, left, top);
@@ -187,6 +220,66 @@ impl Template {
         best
     }
 
+    /// Scores of the `lanes` positions `(left + k * stride, top)`. When every lane's patch
+    /// is inside the image columns, the lanes share the template-only sums and run in
+    /// step (independent sums: no add waits on the one before); otherwise each lane is
+    /// scored by the reference.
+    fn score_lanes(
+        &self,
+        samples: &Samples,
+        p: Planes,
+        left: i32,
+        top: i32,
+        stride: i32,
+        lanes: usize,
+    ) -> [f32; LANES] {
+        let mut out = [0f32; LANES];
+        let last = left + (lanes as i32 - 1) * stride;
+        let right = last + ((self.cols - 1) * self.step) as i32;
+        if left < 0 || right >= p.width as i32 {
+            for (k, o) in out[..lanes].iter_mut().enumerate() {
+                *o = self.score(p, left + k as i32 * stride, top);
+            }
+            return out;
+        }
+        // Spare lanes repeat the last position (always in the image).
+        let base: [usize; LANES] =
+            std::array::from_fn(|k| (left + k.min(lanes - 1) as i32 * stride) as usize);
+        let (mut sw, mut st, mut stt) = (0f32, 0f32, 0f32);
+        let (mut si, mut sii, mut sti) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
+        for j in 0..self.rows as usize {
+            let y = top + (j as u32 * self.step) as i32;
+            if y < 0 || y >= p.height as i32 {
+                continue;
+            }
+            let row = &p.image[y as usize * p.width..][..p.width];
+            for s in samples.row(j) {
+                sw += s.w;
+                st += s.wt;
+                stt += s.wtt;
+                let v: [f32; LANES] = std::array::from_fn(|k| f32::from(row[base[k] + s.x]));
+                for k in 0..LANES {
+                    let wv = s.w * v[k];
+                    si[k] += wv;
+                    sii[k] += wv * v[k];
+                    sti[k] += s.wt * v[k];
+                }
+            }
+        }
+        for (k, o) in out[..lanes].iter_mut().enumerate() {
+            *o = Sums {
+                sw,
+                st,
+                si: si[k],
+                stt,
+                sii: sii[k],
+                sti: sti[k],
+            }
+            .ncc();
+        }
+        out
+    }
+
     /// The IIR update at top-left `(left, top)` (see the module text): gated by the motion
     /// image, with the trailing strip `crop` losing weight.
     pub fn update(&mut self, p: Planes, left: i32, top: i32, alpha: f32, crop: Crop) {
@@ -206,6 +299,96 @@ impl Template {
                 }
             }
         }
+    }
+}
+
+/// Positions [`Template::search`] scores at once.
+const LANES: usize = 8;
+/// Most samples [`Samples`] holds (on the stack); bigger templates use the reference.
+const MAX_SAMPLES: usize = 1024;
+/// Most template rows [`Samples`] holds.
+const MAX_ROWS: usize = 128;
+
+/// The weighted sums of one NCC.
+#[derive(Default)]
+struct Sums {
+    sw: f32,
+    st: f32,
+    si: f32,
+    stt: f32,
+    sii: f32,
+    sti: f32,
+}
+
+impl Sums {
+    fn ncc(&self) -> f32 {
+        let sw = self.sw;
+        if sw < 1.0 {
+            return -1.0;
+        }
+        let (mt, mi) = (self.st / sw, self.si / sw);
+        let vt = self.stt / sw - mt * mt;
+        let vi = self.sii / sw - mi * mi;
+        if vt < MIN_VARIANCE || vi < MIN_VARIANCE {
+            let s = (1.0 - (mt - mi).abs() / 16.0).clamp(-1.0, 1.0);
+            let both_flat = vt < MIN_VARIANCE && vi < MIN_VARIANCE;
+            return if both_flat { s } else { 0.5 * s };
+        }
+        ((self.sti / sw - mt * mi) / (vt * vi).sqrt()).clamp(-1.0, 1.0)
+    }
+}
+
+/// A template sample that takes part in matching, with its template-only products
+/// computed once per search (as the reference computes them: `(w * t) * t`).
+#[derive(Clone, Copy, Default)]
+struct Sample {
+    /// Column offset in the image from the patch's left edge.
+    x: usize,
+    w: f32,
+    wt: f32,
+    wtt: f32,
+}
+
+/// The weighted samples of a template, row by row.
+struct Samples {
+    list: [Sample; MAX_SAMPLES],
+    /// Samples of row `j` are `list[row_start[j]..row_start[j + 1]]`.
+    row_start: [u16; MAX_ROWS + 1],
+}
+
+impl Samples {
+    fn of(t: &Template) -> Option<Self> {
+        if (t.cols * t.rows) as usize > MAX_SAMPLES || t.rows as usize > MAX_ROWS {
+            return None;
+        }
+        let mut s = Samples {
+            list: [Sample::default(); MAX_SAMPLES],
+            row_start: [0; MAX_ROWS + 1],
+        };
+        let mut n = 0;
+        let cols = t.cols as usize;
+        for j in 0..t.rows as usize {
+            let trow = &t.values[j * cols..][..cols];
+            let wrow = &t.weights[j * cols..][..cols];
+            for (i, (&v, &w)) in trow.iter().zip(wrow).enumerate() {
+                if w >= MIN_WEIGHT {
+                    let wt = w * v;
+                    s.list[n] = Sample {
+                        x: i * t.step as usize,
+                        w,
+                        wt,
+                        wtt: wt * v,
+                    };
+                    n += 1;
+                }
+            }
+            s.row_start[j + 1] = n as u16;
+        }
+        Some(s)
+    }
+
+    fn row(&self, j: usize) -> &[Sample] {
+        &self.list[usize::from(self.row_start[j])..usize::from(self.row_start[j + 1])]
     }
 }
 
@@ -323,5 +506,36 @@ mod tests {
             (t.values[1] - (before1 + 10.0)).abs() < 1e-4,
             "R = a I + (1 - a) R"
         );
+    }
+
+    proptest::proptest! {
+        /// The lane-parallel search gives the reference's score and position bit for bit,
+        /// near the image borders too, with fractional weights (after IIR updates).
+        #[test]
+        fn search_matches_reference(
+            w in 8usize..48,
+            h in 8usize..40,
+            px in proptest::collection::vec(0u8..=255, 48 * 40),
+            mot in proptest::collection::vec(proptest::bool::weighted(0.7), 48 * 40),
+            bw in 1u32..40,
+            bh in 1u32..40,
+            left in -8i32..48,
+            top in -8i32..40,
+            max_side in 4u32..12,
+            radius in 0u32..4,
+            alpha in 0.0f32..1.0,
+            shift in -6i32..6,
+        ) {
+            let image: Vec<u8> = px[..w * h].to_vec();
+            let motion: Vec<u8> = mot[..w * h].iter().map(|&m| u8::from(m)).collect();
+            let p = Planes { image: &image, motion: &motion, width: w, height: h };
+            let mut t = Template::default();
+            t.train(p, left, top, bw, bh, max_side, Crop { dx: shift, dy: 0 });
+            t.update(p, left + shift, top - shift, alpha, Crop { dx: 0, dy: shift });
+            let fast = t.search(p, left + shift, top, radius);
+            let reference = t.search_reference(p, left + shift, top, radius);
+            proptest::prop_assert_eq!(fast.0.to_bits(), reference.0.to_bits());
+            proptest::prop_assert_eq!((fast.1, fast.2), (reference.1, reference.2));
+        }
     }
 }

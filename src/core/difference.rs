@@ -13,15 +13,26 @@ pub fn diff_histogram(
     row_step: usize,
     hist: &mut [u32; 256],
 ) {
-    hist.fill(0);
+    // Four partial histograms, so consecutive pixels of the same level (most of a quiet
+    // frame) do not wait on each other's increment.
+    let mut part = [[0u32; 256]; 4];
     for (c, p) in cur
         .chunks_exact(width)
         .zip(prev.chunks_exact(width))
         .step_by(row_step.max(1))
     {
-        for (&a, &b) in c.iter().zip(p) {
-            hist[usize::from(a.abs_diff(b))] += 1;
+        let (c4, p4) = (c.chunks_exact(4), p.chunks_exact(4));
+        for (&a, &b) in c4.remainder().iter().zip(p4.remainder()) {
+            part[0][usize::from(a.abs_diff(b))] += 1;
         }
+        for (a, b) in c4.zip(p4) {
+            for k in 0..4 {
+                part[k][usize::from(a[k].abs_diff(b[k]))] += 1;
+            }
+        }
+    }
+    for (v, h) in hist.iter_mut().enumerate() {
+        *h = part.iter().map(|q| q[v]).sum();
     }
 }
 
@@ -292,6 +303,22 @@ mod tests {
         assert_eq!(bg[5], 180 << 8, "ghost learnt at once");
     }
 
+    proptest::proptest! {
+        #[test]
+        fn diff_histogram_counts_every_sampled_pixel(w in 1usize..20, h in 1usize..12, step in 1usize..4, a in proptest::collection::vec(0u8..=255, 240), b in proptest::collection::vec(0u8..=255, 240)) {
+            let (a, b) = (&a[..w * h], &b[..w * h]);
+            let mut got = [0u32; 256];
+            diff_histogram(a, b, w, step, &mut got);
+            let mut want = [0u32; 256];
+            for y in (0..h).step_by(step) {
+                for x in 0..w {
+                    want[usize::from(a[y * w + x].abs_diff(b[y * w + x]))] += 1;
+                }
+            }
+            proptest::prop_assert_eq!(got, want);
+        }
+    }
+
     #[test]
     fn offset_is_the_median_difference() {
         let cur = [110u8, 112, 109, 250, 111];
@@ -312,8 +339,11 @@ pub fn box_smooth(src: &[u8], dst: &mut [u8], width: usize, rows: &mut Vec<u16>)
         return;
     }
     // Horizontal 3-sums of every row, into `rows` (height * width).
-    rows.clear();
-    rows.resize(width * height, 0);
+    // Every element is written below: no need to clear it each frame.
+    if rows.len() != width * height {
+        rows.clear();
+        rows.resize(width * height, 0);
+    }
     for (s, r) in src.chunks_exact(width).zip(rows.chunks_exact_mut(width)) {
         r[0] = 3 * u16::from(s[0]);
         r[width - 1] = 3 * u16::from(s[width - 1]);
@@ -335,8 +365,10 @@ pub fn box_smooth(src: &[u8], dst: &mut [u8], width: usize, rows: &mut Vec<u16>)
         );
         let out = &mut dst[y * width..][..width];
         for (o, ((&a, &b), &c)) in out.iter_mut().zip(up.iter().zip(mid).zip(down)) {
-            // (sum + 4) / 9 in fixed point: 7282 / 65536 = 1 / 9.0.
-            *o = (((u32::from(a) + u32::from(b) + u32::from(c) + 4) * 7282) >> 16) as u8;
+            // (sum + 4) / 9 in fixed point: 7282 / 65536 = 1 / 9.0. The sum (at most
+            // 9 * 255 + 4) fits 16 bits, so this is a 16-bit high multiply (SSE2 pmulhuw).
+            let sum = a + b + c + 4;
+            *o = ((u32::from(sum) * 7282) >> 16) as u8;
         }
     }
 }

@@ -2,13 +2,13 @@
 //! horizontal then a vertical 3-tap pass (the 3x3 square is separable). Images hold 0 or 1;
 //! pixels outside the image take the value of the nearest edge pixel.
 
-fn horizontal(src: &[u8], dst: &mut [u8], width: usize, max: bool) {
+fn horizontal<const MAX: bool>(src: &[u8], dst: &mut [u8], width: usize) {
     for (s, d) in src.chunks_exact(width).zip(dst.chunks_exact_mut(width)) {
         if width == 1 {
             d[0] = s[0];
             continue;
         }
-        let op = |a: u8, b: u8| if max { a.max(b) } else { a.min(b) };
+        let op = |a: u8, b: u8| if MAX { a.max(b) } else { a.min(b) };
         d[0] = op(s[0], s[1]);
         d[width - 1] = op(s[width - 2], s[width - 1]);
         for ((o, w), (c, e)) in d[1..width - 1]
@@ -21,9 +21,9 @@ fn horizontal(src: &[u8], dst: &mut [u8], width: usize, max: bool) {
     }
 }
 
-fn vertical(src: &[u8], dst: &mut [u8], width: usize, max: bool) {
+fn vertical<const MAX: bool>(src: &[u8], dst: &mut [u8], width: usize) {
     let height = src.len() / width;
-    let op = |a: u8, b: u8| if max { a.max(b) } else { a.min(b) };
+    let op = |a: u8, b: u8| if MAX { a.max(b) } else { a.min(b) };
     for y in 0..height {
         let up = &src[y.saturating_sub(1) * width..][..width];
         let mid = &src[y * width..][..width];
@@ -37,14 +37,14 @@ fn vertical(src: &[u8], dst: &mut [u8], width: usize, max: bool) {
 
 /// 3x3 erosion of `img` in place (`scratch` is the same size).
 pub fn erode(img: &mut [u8], scratch: &mut [u8], width: usize) {
-    horizontal(img, scratch, width, false);
-    vertical(scratch, img, width, false);
+    horizontal::<false>(img, scratch, width);
+    vertical::<false>(scratch, img, width);
 }
 
 /// 3x3 dilation of `img` in place.
 pub fn dilate(img: &mut [u8], scratch: &mut [u8], width: usize) {
-    horizontal(img, scratch, width, true);
-    vertical(scratch, img, width, true);
+    horizontal::<true>(img, scratch, width);
+    vertical::<true>(scratch, img, width);
 }
 
 /// `open` openings then `close` closings.

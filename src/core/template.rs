@@ -245,6 +245,9 @@ impl Template {
         // Spare lanes repeat the last position (always in the image).
         let base: [usize; LANES] =
             std::array::from_fn(|k| (left + k.min(lanes - 1) as i32 * stride) as usize);
+        // Neighbouring positions read one run of pixels (spare lanes score positions
+        // that are ignored, so they need only be inside the image row).
+        let contiguous = stride == 1 && right + LANES as i32 - lanes as i32 + 1 <= p.width as i32;
         let (mut sw, mut st, mut stt) = (0f32, 0f32, 0f32);
         let (mut si, mut sii, mut sti) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
         for j in 0..self.rows as usize {
@@ -257,7 +260,12 @@ impl Template {
                 sw += s.w;
                 st += s.wt;
                 stt += s.wtt;
-                let v: [f32; LANES] = std::array::from_fn(|k| f32::from(row[base[k] + s.x]));
+                let v: [f32; LANES] = if contiguous {
+                    let px = &row[base[0] + s.x..][..LANES];
+                    std::array::from_fn(|k| f32::from(px[k]))
+                } else {
+                    std::array::from_fn(|k| f32::from(row[base[k] + s.x]))
+                };
                 for k in 0..LANES {
                     let wv = s.w * v[k];
                     si[k] += wv;

@@ -247,7 +247,7 @@ impl Template {
             std::array::from_fn(|k| (left + k.min(lanes - 1) as i32 * stride) as usize);
         // Neighbouring positions read one run of pixels (spare lanes score positions
         // that are ignored, so they need only be inside the image row).
-        let contiguous = stride == 1 && right + LANES as i32 - lanes as i32 + 1 <= p.width as i32;
+        let contiguous = stride == 1 && right + ((LANES - lanes) as i32) < p.width as i32;
         let (mut sw, mut st, mut stt) = (0f32, 0f32, 0f32);
         let (mut si, mut sii, mut sti) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
         for j in 0..self.rows as usize {

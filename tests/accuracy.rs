@@ -21,16 +21,16 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// Per scene, the MOTA and IDF1 floors the core must hold (mean over the held-out seeds)
 /// while it is below the bar: the measured value less 0.03.
 const FLOORS: [(&str, f64, f64); 10] = [
-    ("pedestrian-crossing", 0.48, 0.72),
-    ("car-crossing", 0.44, 0.64),
-    ("mixed-traffic", 0.10, 0.39),
-    ("car-stops", 0.66, 0.80),
-    ("pedestrians-occlusion", 0.03, 0.35),
-    ("behind-pole", -0.06, 0.41),
-    ("group", 0.07, 0.36),
-    ("illumination-drift", -0.12, 0.35),
-    ("distant-targets", 0.24, 0.48),
-    ("light-switch", 0.33, 0.51),
+    ("pedestrian-crossing", 0.70, 0.83),
+    ("car-crossing", 0.58, 0.73),
+    ("mixed-traffic", 0.20, 0.44),
+    ("car-stops", 0.72, 0.83),
+    ("pedestrians-occlusion", 0.14, 0.38),
+    ("behind-pole", -0.11, 0.44),
+    ("group", 0.10, 0.37),
+    ("illumination-drift", -0.06, 0.36),
+    ("distant-targets", 0.46, 0.57),
+    ("light-switch", 0.51, 0.58),
 ];
 
 /// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
@@ -38,8 +38,8 @@ const FLOORS: [(&str, f64, f64); 10] = [
 const CLUTTER_CEILING: usize = 800;
 
 /// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
-/// core must not make more than this while it is above the bar (measured 115, plus a margin).
-const LIGHT_SWITCH_FP_CEILING: u64 = 125;
+/// core must not make more than this while it is above the bar (measured 75, plus a margin).
+const LIGHT_SWITCH_FP_CEILING: u64 = 85;
 
 fn runs(scene: &str) -> Vec<SceneRun> {
     HELD_OUT

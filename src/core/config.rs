@@ -169,6 +169,9 @@ pub struct ClassifyConfig {
     /// width, before it is classified: swaying foliage persists but does not go anywhere
     /// (vigil mode only; 0 disables).
     pub min_travel: f32,
+    /// Least straightness (distance from the start over path length, 0-1) of a potential
+    /// target when it is classified: swaying foliage goes back and forth (vigil mode only).
+    pub min_straightness: f32,
 }
 
 impl Default for ClassifyConfig {
@@ -177,6 +180,7 @@ impl Default for ClassifyConfig {
             t_class: 6,
             gate: 0.08,
             min_travel: 0.02,
+            min_straightness: 0.4,
         }
     }
 }
@@ -216,6 +220,9 @@ pub struct TrackingConfig {
     pub stop_speed: f32,
     /// Frames below `stop_speed` before a target.stopped event.
     pub stop_frames: u32,
+    /// Pixels the reported box is shrunk by on each side in vigil mode with smoothing: the
+    /// 3x3 smoothing spreads a target's motion region about a pixel past its edges.
+    pub report_inset: f32,
 }
 
 impl Default for TrackingConfig {
@@ -232,6 +239,7 @@ impl Default for TrackingConfig {
             template_max_side: 24,
             stop_speed: 0.3,
             stop_frames: 10,
+            report_inset: 1.0,
         }
     }
 }
@@ -404,6 +412,16 @@ impl CoreConfig {
             t.stop_speed.is_finite() && t.stop_speed >= 0.0,
             "tracking.stop_speed",
             "must be at least 0",
+        );
+        check(
+            unit(self.classify.min_straightness),
+            "classify.min_straightness",
+            "must be 0 to 1",
+        );
+        check(
+            t.report_inset.is_finite() && (0.0..=4.0).contains(&t.report_inset),
+            "tracking.report_inset",
+            "must be 0 to 4 pixels",
         );
         errs
     }

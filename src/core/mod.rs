@@ -73,9 +73,6 @@ pub enum CoreError {
 const NOISE_ROW_STEP: usize = 4;
 /// Rows sampled for the global brightness offset.
 const OFFSET_ROW_STEP: usize = 8;
-/// Least straightness (distance over path length) of a potential target classified in
-/// vigil mode.
-const MIN_STRAIGHTNESS: f32 = 0.4;
 /// Learning rate of ghost regions (* 4096): half a frame's worth, so a ghost is gone in a
 /// few frames.
 const GHOST_RATE: i32 = 2048;
@@ -637,6 +634,7 @@ impl Core {
         let vigil = self.config.mode == Mode::Vigil;
         let min_travel = if vigil { cc.min_travel * w } else { 0.0 };
         let t_class = cc.t_class;
+        let min_straightness = cc.min_straightness;
         self.next_potentials.clear();
         // Matched potential targets persist; unmatched ones were transient and are dropped.
         for (i, p) in self.potentials.drain(..).enumerate() {
@@ -673,7 +671,7 @@ impl Core {
             // does not move: in vigil mode the region must be moving when promoted.
             let moving = !vigil || p.region.is_moving();
             // Foliage sways: it travels, but back and forth.
-            let straight = !vigil || p.straightness() >= MIN_STRAIGHTNESS;
+            let straight = !vigil || p.straightness() >= min_straightness;
             let moving = moving && straight;
             if ready && moving && class != TargetClass::Other && p.travel >= min_travel {
                 let p = self.potentials.swap_remove(k);
@@ -689,7 +687,7 @@ impl Core {
         self.next_id += 1;
         let crop = self.config.tracking.motion_crop && self.config.mode == Mode::Paper;
         let template = self.spare_templates.pop().unwrap_or_default();
-        let t = Track::new(
+        let mut t = Track::new(
             id,
             class,
             &p,
@@ -698,6 +696,13 @@ impl Core {
             crop,
             template,
         );
+        let vigil = self.config.mode == Mode::Vigil;
+        if vigil && self.config.background.smooth {
+            t.report_inset = self.config.tracking.report_inset;
+        }
+        if vigil {
+            t.image_size = (self.buf.width as f32, self.buf.height as f32);
+        }
         let target = snapshot(&mut self.spare_targets, &t);
         self.output.events.push(Event {
             kind: EventKind::TargetNew,

@@ -107,6 +107,11 @@ pub struct Track {
     pub lost: bool,
     /// This frame's match, between matching and updating.
     pub pending: Match,
+    /// Pixels the reported box is shrunk by on each side: the 3x3 smoothing before
+    /// differencing spreads a target's motion region one pixel beyond its edges.
+    pub report_inset: f32,
+    /// The image the reported box is clipped to (width, height; 0 = not clipped).
+    pub image_size: (f32, f32),
 }
 
 fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
@@ -241,6 +246,8 @@ impl Track {
             reported: true,
             lost: false,
             pending: Match::default(),
+            report_inset: 0.0,
+            image_size: (0.0, 0.0),
         };
         track.push_trajectory();
         track
@@ -421,11 +428,33 @@ impl Track {
         self.class != TargetClass::Other && (!vigil || self.since_good <= 1)
     }
 
+    /// The box as reported: shrunk by `report_inset` on each side and clipped to the image
+    /// (a target leaving the image is seen only in part).
+    pub fn reported_box(&self) -> FBox {
+        let b = &self.bbox;
+        let k = self.report_inset.min(0.25 * b.width).min(0.25 * b.height);
+        let (mut x0, mut y0) = (b.left + k, b.top + k);
+        let (mut x1, mut y1) = (b.left + b.width - k, b.top + b.height - k);
+        let (w, h) = self.image_size;
+        if w > 0.0 && h > 0.0 {
+            x0 = x0.clamp(0.0, w - 1.0);
+            y0 = y0.clamp(0.0, h - 1.0);
+            x1 = x1.clamp(x0 + 1.0, w);
+            y1 = y1.clamp(y0 + 1.0, h);
+        }
+        FBox {
+            left: x0,
+            top: y0,
+            width: x1 - x0,
+            height: y1 - y0,
+        }
+    }
+
     /// Writes the track into `t` (reusing its trajectory buffer).
     pub fn write_target(&self, t: &mut Target) {
         let (cx, cy) = self.bbox.centre();
         let (_, share) = histogram_peak(&self.hist);
-        let b = &self.bbox;
+        let b = &self.reported_box();
         t.id = self.id;
         t.class = self.class;
         t.confidence = share;

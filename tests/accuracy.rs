@@ -34,8 +34,8 @@ const FLOORS: [(&str, f64, f64); 10] = [
 ];
 
 /// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
-/// must not report more than this while it is above the bar (measured 748, plus a margin).
-const CLUTTER_CEILING: usize = 800;
+/// must not report more than this while it is above the bar (measured 493, plus a margin).
+const CLUTTER_CEILING: usize = 530;
 
 /// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
 /// core must not make more than this while it is above the bar (measured 75, plus a margin).

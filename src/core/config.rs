@@ -223,6 +223,12 @@ pub struct TrackingConfig {
     /// Pixels the reported box is shrunk by on each side in vigil mode with smoothing: the
     /// 3x3 smoothing spreads a target's motion region about a pixel past its edges.
     pub report_inset: f32,
+    /// A target tracked for `min_reach_frames` whose centre has not got `min_reach` x the
+    /// image width from where it was first tracked, and that has not stopped, is lost:
+    /// fragments of swaying foliage stay in place (vigil mode only; 0 frames disables).
+    pub min_reach_frames: u32,
+    /// See `min_reach_frames` (share of the image width).
+    pub min_reach: f32,
 }
 
 impl Default for TrackingConfig {
@@ -240,6 +246,8 @@ impl Default for TrackingConfig {
             stop_speed: 0.3,
             stop_frames: 10,
             report_inset: 1.0,
+            min_reach_frames: 20,
+            min_reach: 0.025,
         }
     }
 }
@@ -417,6 +425,11 @@ impl CoreConfig {
             unit(self.classify.min_straightness),
             "classify.min_straightness",
             "must be 0 to 1",
+        );
+        check(
+            unit(t.min_reach),
+            "tracking.min_reach",
+            "must be 0 to 1 (a share of the image width)",
         );
         check(
             t.report_inset.is_finite() && (0.0..=4.0).contains(&t.report_inset),

@@ -112,6 +112,12 @@ pub struct Track {
     pub report_inset: f32,
     /// The image the reported box is clipped to (width, height; 0 = not clipped).
     pub image_size: (f32, f32),
+    /// Box centre when the track was made, and the farthest the centre has been from it
+    /// since (px): swaying foliage that got past temporal consistency stays in place.
+    origin: (f32, f32),
+    pub reach: f32,
+    /// Frames tracked since the track was made.
+    pub tracked: u32,
 }
 
 fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
@@ -248,6 +254,9 @@ impl Track {
             pending: Match::default(),
             report_inset: 0.0,
             image_size: (0.0, 0.0),
+            origin: bbox.centre(),
+            reach: 0.0,
+            tracked: 0,
         };
         track.push_trajectory();
         track
@@ -364,10 +373,25 @@ impl Track {
         events[1] = self.update_motion(tc);
         let no_support =
             vigil && tc.motion_support_frames > 0 && self.since_support > tc.motion_support_frames;
-        if self.since_good > tc.lost_after || no_support {
+        if self.since_good > tc.lost_after || no_support || (vigil && self.sways_in_place(tc)) {
             self.lost = true;
         }
         events
+    }
+
+    /// True when the target has been tracked for `min_reach_frames` without its centre
+    /// getting `min_reach` x image width from where it was first tracked, and it has not
+    /// stopped: a fragment of swaying foliage, not a target going somewhere.
+    fn sways_in_place(&mut self, tc: &TrackingConfig) -> bool {
+        self.tracked = self.tracked.saturating_add(1);
+        let (cx, cy) = self.bbox.centre();
+        self.reach = self
+            .reach
+            .max((cx - self.origin.0).hypot(cy - self.origin.1));
+        tc.min_reach_frames > 0
+            && self.tracked >= tc.min_reach_frames
+            && self.motion != Motion::Stationary
+            && self.reach < tc.min_reach * self.image_size.0
     }
 
     fn update_motion(&mut self, tc: &TrackingConfig) -> Option<EventKind> {

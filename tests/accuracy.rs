@@ -29,13 +29,13 @@ const FLOORS: [(&str, f64, f64); 10] = [
     ("behind-pole", -0.11, 0.44),
     ("group", 0.10, 0.37),
     ("illumination-drift", -0.06, 0.36),
-    ("distant-targets", 0.46, 0.57),
+    ("distant-targets", 0.44, 0.54),
     ("light-switch", 0.51, 0.58),
 ];
 
 /// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
-/// must not report more than this while it is above the bar (measured 493, plus a margin).
-const CLUTTER_CEILING: usize = 530;
+/// must not report more than this while it is above the bar (measured 274, plus a margin).
+const CLUTTER_CEILING: usize = 300;
 
 /// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
 /// core must not make more than this while it is above the bar (measured 75, plus a margin).

@@ -165,7 +165,7 @@ fn cdnet_highway_motion_image_and_vehicles() {
     println!(
         "cdnet-highway motion image: precision {precision:.3} recall {recall:.3} F-measure {f:.3}"
     );
-    // Measured F-measure 0.587, MOTA -1.199.
-    assert!(f > 0.55, "F-measure {f:.3}");
-    hold_floor("cdnet-highway", &s, -1.25);
+    // Measured F-measure 0.620, MOTA -0.356.
+    assert!(f > 0.58, "F-measure {f:.3}");
+    hold_floor("cdnet-highway", &s, -0.40);
 }

@@ -169,6 +169,9 @@ pub struct ClassifyConfig {
     /// width, before it is classified: swaying foliage persists but does not go anywhere
     /// (vigil mode only; 0 disables).
     pub min_travel: f32,
+    /// Least straightness (distance from the start over path length, 0-1) of a potential
+    /// target when it is classified: swaying foliage goes back and forth (vigil mode only).
+    pub min_straightness: f32,
 }
 
 impl Default for ClassifyConfig {
@@ -177,6 +180,7 @@ impl Default for ClassifyConfig {
             t_class: 6,
             gate: 0.08,
             min_travel: 0.02,
+            min_straightness: 0.4,
         }
     }
 }
@@ -216,6 +220,15 @@ pub struct TrackingConfig {
     pub stop_speed: f32,
     /// Frames below `stop_speed` before a target.stopped event.
     pub stop_frames: u32,
+    /// Pixels the reported box is shrunk by on each side in vigil mode with smoothing: the
+    /// 3x3 smoothing spreads a target's motion region about a pixel past its edges.
+    pub report_inset: f32,
+    /// A target tracked for `min_reach_frames` whose centre has not got `min_reach` x the
+    /// image width from where it was first tracked, and that has not stopped, is lost:
+    /// fragments of swaying foliage stay in place (vigil mode only; 0 frames disables).
+    pub min_reach_frames: u32,
+    /// See `min_reach_frames` (share of the image width).
+    pub min_reach: f32,
 }
 
 impl Default for TrackingConfig {
@@ -232,6 +245,9 @@ impl Default for TrackingConfig {
             template_max_side: 24,
             stop_speed: 0.3,
             stop_frames: 10,
+            report_inset: 1.0,
+            min_reach_frames: 12,
+            min_reach: 0.02,
         }
     }
 }
@@ -404,6 +420,21 @@ impl CoreConfig {
             t.stop_speed.is_finite() && t.stop_speed >= 0.0,
             "tracking.stop_speed",
             "must be at least 0",
+        );
+        check(
+            unit(self.classify.min_straightness),
+            "classify.min_straightness",
+            "must be 0 to 1",
+        );
+        check(
+            unit(t.min_reach),
+            "tracking.min_reach",
+            "must be 0 to 1 (a share of the image width)",
+        );
+        check(
+            t.report_inset.is_finite() && (0.0..=4.0).contains(&t.report_inset),
+            "tracking.report_inset",
+            "must be 0 to 4 pixels",
         );
         errs
     }

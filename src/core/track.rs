@@ -107,6 +107,17 @@ pub struct Track {
     pub lost: bool,
     /// This frame's match, between matching and updating.
     pub pending: Match,
+    /// Pixels the reported box is shrunk by on each side: the 3x3 smoothing before
+    /// differencing spreads a target's motion region one pixel beyond its edges.
+    pub report_inset: f32,
+    /// The image the reported box is clipped to (width, height; 0 = not clipped).
+    pub image_size: (f32, f32),
+    /// Box centre when the track was made, and the farthest the centre has been from it
+    /// since (px): swaying foliage that got past temporal consistency stays in place.
+    origin: (f32, f32),
+    pub reach: f32,
+    /// Frames tracked since the track was made.
+    pub tracked: u32,
 }
 
 fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
@@ -241,6 +252,11 @@ impl Track {
             reported: true,
             lost: false,
             pending: Match::default(),
+            report_inset: 0.0,
+            image_size: (0.0, 0.0),
+            origin: bbox.centre(),
+            reach: 0.0,
+            tracked: 0,
         };
         track.push_trajectory();
         track
@@ -357,10 +373,25 @@ impl Track {
         events[1] = self.update_motion(tc);
         let no_support =
             vigil && tc.motion_support_frames > 0 && self.since_support > tc.motion_support_frames;
-        if self.since_good > tc.lost_after || no_support {
+        if self.since_good > tc.lost_after || no_support || (vigil && self.sways_in_place(tc)) {
             self.lost = true;
         }
         events
+    }
+
+    /// True when the target has been tracked for `min_reach_frames` without its centre
+    /// getting `min_reach` x image width from where it was first tracked, and it has not
+    /// stopped: a fragment of swaying foliage, not a target going somewhere.
+    fn sways_in_place(&mut self, tc: &TrackingConfig) -> bool {
+        self.tracked = self.tracked.saturating_add(1);
+        let (cx, cy) = self.bbox.centre();
+        self.reach = self
+            .reach
+            .max((cx - self.origin.0).hypot(cy - self.origin.1));
+        tc.min_reach_frames > 0
+            && self.tracked >= tc.min_reach_frames
+            && self.motion != Motion::Stationary
+            && self.reach < tc.min_reach * self.image_size.0
     }
 
     fn update_motion(&mut self, tc: &TrackingConfig) -> Option<EventKind> {
@@ -421,11 +452,33 @@ impl Track {
         self.class != TargetClass::Other && (!vigil || self.since_good <= 1)
     }
 
+    /// The box as reported: shrunk by `report_inset` on each side and clipped to the image
+    /// (a target leaving the image is seen only in part).
+    pub fn reported_box(&self) -> FBox {
+        let b = &self.bbox;
+        let k = self.report_inset.min(0.25 * b.width).min(0.25 * b.height);
+        let (mut x0, mut y0) = (b.left + k, b.top + k);
+        let (mut x1, mut y1) = (b.left + b.width - k, b.top + b.height - k);
+        let (w, h) = self.image_size;
+        if w > 0.0 && h > 0.0 {
+            x0 = x0.clamp(0.0, w - 1.0);
+            y0 = y0.clamp(0.0, h - 1.0);
+            x1 = x1.clamp(x0 + 1.0, w);
+            y1 = y1.clamp(y0 + 1.0, h);
+        }
+        FBox {
+            left: x0,
+            top: y0,
+            width: x1 - x0,
+            height: y1 - y0,
+        }
+    }
+
     /// Writes the track into `t` (reusing its trajectory buffer).
     pub fn write_target(&self, t: &mut Target) {
         let (cx, cy) = self.bbox.centre();
         let (_, share) = histogram_peak(&self.hist);
-        let b = &self.bbox;
+        let b = &self.reported_box();
         t.id = self.id;
         t.class = self.class;
         t.confidence = share;

@@ -431,7 +431,10 @@ fn daemon_reconnects_after_vivid_disconnect() {
         "disconnect",
         18120,
         "input = \"/dev/video0\"\nformat = \"YUYV\"\nwidth = 640\nheight = 480\nfps = 25",
-        "",
+        // vivid prints its OSD text (a clock and frame counters that change every frame)
+        // over the top of the picture: an on-screen clock, which is what ignore zones are
+        // for. The colour bars below it are static, so any target is a false one.
+        "[core.regions]\nignore = [{ left = 0, top = 0, width = 640, height = 192 }]",
     );
     d.wait_status("streaming", START, streaming);
     let before = d.status();

@@ -73,6 +73,24 @@ pub struct PredRow {
     pub class: u32,
 }
 
+impl PredRow {
+    /// The row for a target the core reported on 1-based `frame`.
+    pub fn from_target(frame: u64, t: &crate::core::Target) -> Self {
+        PredRow {
+            frame,
+            id: t.id,
+            bbox: MotBox {
+                left: f64::from(t.bbox.left),
+                top: f64::from(t.bbox.top),
+                width: f64::from(t.bbox.width),
+                height: f64::from(t.bbox.height),
+            },
+            conf: f64::from(t.confidence),
+            class: t.class.mot_class(),
+        }
+    }
+}
+
 /// A malformed line, named by file and line.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{file}:{line}: {message}")]

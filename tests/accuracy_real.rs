@@ -14,7 +14,7 @@ use std::process::Command;
 
 use vigil::core::{ClassifierModel, Core, CoreConfig, NoStopwatch};
 use vigil::eval::{EvalOptions, evaluate};
-use vigil::mot::{MotBox, PredRow, parse_gt};
+use vigil::mot::{PredRow, parse_gt};
 use vigil::source::FrameSource;
 use vigil::source::y4m::{Y4mOptions, Y4mSource};
 
@@ -51,18 +51,7 @@ fn replay(y4m: &Path, mut each: impl FnMut(u64, &Core)) -> Vec<PredRow> {
     while let Some(frame) = source.next_frame().unwrap() {
         let out = core.process(&frame, &NoStopwatch).unwrap();
         for t in &out.targets {
-            pred.push(PredRow {
-                frame: frame.seq() + 1,
-                id: t.id,
-                bbox: MotBox {
-                    left: f64::from(t.bbox.left),
-                    top: f64::from(t.bbox.top),
-                    width: f64::from(t.bbox.width),
-                    height: f64::from(t.bbox.height),
-                },
-                conf: f64::from(t.confidence),
-                class: t.class.mot_class(),
-            });
+            pred.push(PredRow::from_target(frame.seq() + 1, t));
         }
         each(frame.seq() + 1, &core);
     }

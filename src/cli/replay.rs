@@ -12,7 +12,7 @@ use anyhow::{Context, bail};
 use vigil::core::{
     ClassifierModel, Core, CoreConfig, CoreOutput, Mode, StageTimes, Stopwatch, parse_pgm_mask,
 };
-use vigil::mot::{MotBox, PredRow, write_pred_row};
+use vigil::mot::{PredRow, write_pred_row};
 use vigil::source::FrameSource;
 use vigil::source::y4m::{Y4mOptions, Y4mSource};
 
@@ -126,21 +126,7 @@ pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
 pub fn push_mot_rows(text: &mut String, out: &CoreOutput) {
     let frame = out.stats.seq + 1;
     for t in &out.targets {
-        write_pred_row(
-            text,
-            &PredRow {
-                frame,
-                id: t.id,
-                bbox: MotBox {
-                    left: f64::from(t.bbox.left),
-                    top: f64::from(t.bbox.top),
-                    width: f64::from(t.bbox.width),
-                    height: f64::from(t.bbox.height),
-                },
-                conf: f64::from(t.confidence),
-                class: t.class.mot_class(),
-            },
-        );
+        write_pred_row(text, &PredRow::from_target(frame, t));
     }
 }
 

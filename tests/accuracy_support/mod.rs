@@ -3,7 +3,7 @@
 
 use vigil::core::{ClassifierModel, Core, CoreConfig, NoStopwatch};
 use vigil::eval::{Counts, EvalOptions, evaluate};
-use vigil::mot::{GtRow, MotBox, PredRow};
+use vigil::mot::{GtRow, PredRow};
 use vigil::synth::{RenderOptions, Renderer};
 
 /// What one run gave: the scores, and per frame the reported (id, class) pairs.
@@ -24,18 +24,7 @@ pub fn run_scene(scene: &str, seed: u64, config: &CoreConfig, model: &Classifier
         gt.extend(rows);
         let out = core.process(&frame, &NoStopwatch).expect("core runs");
         for t in &out.targets {
-            pred.push(PredRow {
-                frame: i as u64 + 1,
-                id: t.id,
-                bbox: MotBox {
-                    left: f64::from(t.bbox.left),
-                    top: f64::from(t.bbox.top),
-                    width: f64::from(t.bbox.width),
-                    height: f64::from(t.bbox.height),
-                },
-                conf: f64::from(t.confidence),
-                class: t.class.mot_class(),
-            });
+            pred.push(PredRow::from_target(i as u64 + 1, t));
         }
     }
     let counts = evaluate(&gt, &pred, &EvalOptions::default()).expect("evaluates");

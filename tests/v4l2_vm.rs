@@ -144,10 +144,7 @@ impl Drop for Feeder {
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn probe_reads_mjpg_and_yuyv_from_the_loopback() {
-    for (format, file) in [
-        ("MJPG", "testsrc-640x480.mjpg"),
-        ("YUYV", "testsrc-640x480.yuyv"),
-    ] {
+    for (format, file) in [("MJPG", "bars-640x480.mjpg"), ("YUYV", "bars-640x480.yuyv")] {
         let _feeder = Feeder::start(format, file, 30);
         let r = probe_json(&[LOOPBACK, "--frames", "0"]);
         assert_eq!(r["device"]["driver"], "v4l2 loopback");

@@ -297,6 +297,14 @@ pub fn write_gt_row(out: &mut String, r: &GtRow) {
 }
 
 /// Appends a tracker output row (newline included).
+/// Appends one row per target reported on 1-based `frame` (what `vigil replay --mot` and
+/// `vigil run --mot` write).
+pub fn push_target_rows(out: &mut String, frame: u64, targets: &[crate::core::Target]) {
+    for t in targets {
+        write_pred_row(out, &PredRow::from_target(frame, t));
+    }
+}
+
 pub fn write_pred_row(out: &mut String, r: &PredRow) {
     let b = &r.bbox;
     let _ = writeln!(

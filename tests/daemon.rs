@@ -28,6 +28,11 @@ struct Vigil {
 impl Vigil {
     /// Starts the daemon on `source` at 320x240, 15 fps, with `extra` config lines.
     fn start(source: &str, extra: &str) -> Vigil {
+        Vigil::start_with(source, extra, &[])
+    }
+
+    /// As `start`, with more `vigil run` arguments.
+    fn start_with(source: &str, extra: &str, args: &[&str]) -> Vigil {
         let dir = tempfile::tempdir().unwrap();
         let config = dir.path().join("vigil.toml");
         let (top, api) = extra.split_once("[api]").unwrap_or((extra, ""));
@@ -47,6 +52,7 @@ impl Vigil {
                 source,
             ])
             .args(["--listen", "127.0.0.1:0"])
+            .args(args)
             .env("RUST_LOG", "warn")
             .stdout(Stdio::piped())
             .stderr(Stdio::inherit())
@@ -707,4 +713,74 @@ fn sighup_applies_core_changes_live_and_refuses_a_bad_file() {
         s["threshold"].as_f64() == Some(42.0)
     });
     assert_eq!(v.status()["source"]["state"], "streaming");
+}
+
+/// `vigil run --mot` writes, for each frame it processed, the rows `vigil replay --mot`
+/// writes for that frame: the same core on the same frames, through the daemon.
+#[test]
+fn run_writes_the_mot_rows_replay_writes_for_the_same_clip() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip_dir = dir.path().join("clip");
+    // 30 fps: the 150 frames take 5 s to play.
+    let synth = Command::new(env!("CARGO_BIN_EXE_vigil"))
+        .args([
+            "synth",
+            "--scene",
+            "car-crossing",
+            "--seed",
+            "7",
+            "--frames",
+            "150",
+        ])
+        .args(["--fps", "30", "--out", clip_dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(synth.status.success(), "{synth:?}");
+    let clip = clip_dir.join("clip.y4m");
+    let replayed = dir.path().join("replay.txt");
+    let replay = Command::new(env!("CARGO_BIN_EXE_vigil"))
+        .args([
+            "replay",
+            clip.to_str().unwrap(),
+            "--mot",
+            replayed.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(replay.status.success(), "{replay:?}");
+
+    let logged = dir.path().join("run.txt");
+    let mut v = Vigil::start_with(
+        clip.to_str().unwrap(),
+        "[capture]\nqueue = 64\n",
+        &["--mot", logged.to_str().unwrap()],
+    );
+    // The file loops: wait until the first play is over (the second has begun).
+    let s = v.wait_status("a whole play of the clip", Duration::from_secs(30), |s| {
+        s["frame_seq"].as_u64() >= Some(155)
+    });
+    let (status, _) = v.terminate();
+    assert!(status.success());
+    assert_eq!(s["frames"]["track_log_dropped"], 0, "{s}");
+    let dropped = s["frames"]["dropped"].as_u64().unwrap();
+    let rows = |text: &str| -> BTreeMap<u64, Vec<String>> {
+        let mut by_frame: BTreeMap<u64, Vec<String>> = BTreeMap::new();
+        for line in text.lines() {
+            let frame: u64 = line.split(',').next().unwrap().parse().unwrap();
+            if frame <= 150 {
+                by_frame.entry(frame).or_default().push(line.to_string());
+            }
+        }
+        by_frame
+    };
+    let want = rows(&std::fs::read_to_string(&replayed).unwrap());
+    let got = rows(&std::fs::read_to_string(&logged).unwrap());
+    assert!(
+        want.len() > 30,
+        "the replay reports the car on many frames: {}",
+        want.len()
+    );
+    // With a 64-frame queue the pipeline would have to fall 2 s behind to drop one.
+    assert_eq!(dropped, 0, "{s}");
+    assert_eq!(got, want, "the same rows as replay, frame by frame");
 }

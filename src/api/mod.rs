@@ -174,6 +174,7 @@ async fn status(State(state): State<AppState>) -> Json<serde_json::Value> {
             "dropped": Counters::get(&c.dropped),
             "corrupt": Counters::get(&c.corrupt),
             "driver_gaps": Counters::get(&c.driver_gaps),
+            "track_log_dropped": Counters::get(&c.track_log_dropped),
         },
         "source_losses": Counters::get(&c.source_losses),
         "latency_ms": {"p50": stats.latency_p50_ms, "p99": stats.latency_p99_ms},

@@ -9,10 +9,8 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 
-use vigil::core::{
-    ClassifierModel, Core, CoreConfig, CoreOutput, Mode, StageTimes, Stopwatch, parse_pgm_mask,
-};
-use vigil::mot::{PredRow, write_pred_row};
+use vigil::core::{ClassifierModel, Core, CoreConfig, Mode, StageTimes, Stopwatch, parse_pgm_mask};
+use vigil::mot::push_target_rows;
 use vigil::source::FrameSource;
 use vigil::source::y4m::{Y4mOptions, Y4mSource};
 
@@ -122,14 +120,6 @@ pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
     })
 }
 
-/// Appends one MOT row per reported target of `out` (frame numbers 1-based).
-pub fn push_mot_rows(text: &mut String, out: &CoreOutput) {
-    let frame = out.stats.seq + 1;
-    for t in &out.targets {
-        write_pred_row(text, &PredRow::from_target(frame, t));
-    }
-}
-
 fn create(path: &Path) -> anyhow::Result<BufWriter<fs::File>> {
     Ok(BufWriter::new(fs::File::create(path).with_context(
         || format!("cannot create {}", path.display()),
@@ -161,7 +151,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
         sum.total_ns += t.total_ns;
         if let Some(w) = mot.as_mut() {
             line.clear();
-            push_mot_rows(&mut line, out);
+            push_target_rows(&mut line, out.stats.seq + 1, &out.targets);
             w.write_all(line.as_bytes())?;
         }
         if let Some(w) = events.as_mut() {

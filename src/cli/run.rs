@@ -12,7 +12,7 @@ use tokio::sync::watch;
 use vigil::api::{self, ApiOptions, AppState};
 use vigil::config::{Config, ConfigError};
 use vigil::core::{ClassifierModel, Core, IgnoreMask};
-use vigil::daemon::{Control, Daemon, SourceSpec};
+use vigil::daemon::{Control, Daemon, SourceSpec, TrackLog};
 
 /// How long shutdown may take in all (the service manager gets an exit within 2 s).
 const SHUTDOWN_BUDGET: Duration = Duration::from_millis(1500);
@@ -29,6 +29,11 @@ pub struct RunArgs {
     /// Address to serve the API on, overriding `api.listen` (port 0 picks a free one).
     #[arg(long)]
     listen: Option<String>,
+    /// Also write every processed frame's targets to FILE as MOTChallenge rows
+    /// (frame,id,left,top,width,height,conf,class,-1,-1; frame = the source's frame counter
+    /// + 1, for V4L2 the driver's buffer sequence), as `vigil replay --mot` does.
+    #[arg(long, value_name = "FILE")]
+    mot: Option<PathBuf>,
 }
 
 /// A checked config and what it refers to, ready to run.
@@ -127,7 +132,18 @@ async fn serve(prepared: Prepared, args: RunArgs) -> anyhow::Result<ExitCode> {
     let bound = listener.local_addr().context("listening socket")?;
     let mut core = Core::new(config.core.clone(), model);
     core.set_ignore_mask(mask);
-    let mut daemon = Daemon::start(&config, source.into_factory(), core, watchdog_interval())?;
+    let track_log = args
+        .mot
+        .as_deref()
+        .map(|p| TrackLog::create(p).with_context(|| format!("cannot create {}", p.display())))
+        .transpose()?;
+    let mut daemon = Daemon::start_with_track_log(
+        &config,
+        source.into_factory(),
+        core,
+        watchdog_interval(),
+        track_log,
+    )?;
     let (stop_tx, stop_rx) = watch::channel(false);
     let app = api::router(AppState {
         shared: daemon.shared.clone(),

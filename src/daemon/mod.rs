@@ -14,6 +14,7 @@ pub mod fault;
 pub mod pipeline;
 pub mod source;
 pub mod state;
+pub mod tracklog;
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -28,6 +29,7 @@ pub use events::{EventHub, EventRecord};
 pub use pipeline::Control;
 pub use source::{SourceFactory, SourceSpec};
 pub use state::{Latest, PipelineStats, Shared, SourceState, SourceStatus};
+pub use tracklog::TrackLog;
 
 /// Errors starting the daemon.
 #[derive(Debug, thiserror::Error)]
@@ -49,6 +51,7 @@ pub struct Daemon {
     stop: Arc<AtomicBool>,
     capture: Option<JoinHandle<()>>,
     pipeline: Option<JoinHandle<()>>,
+    track_log: Option<JoinHandle<()>>,
 }
 
 impl Daemon {
@@ -60,11 +63,34 @@ impl Daemon {
         core: Core,
         watchdog: Option<Duration>,
     ) -> Result<Daemon, DaemonError> {
+        Daemon::start_with_track_log(config, factory, core, watchdog, None)
+    }
+
+    /// As [`Daemon::start`], also writing every processed frame's targets to `track_log`.
+    pub fn start_with_track_log(
+        config: &Config,
+        factory: Box<dyn SourceFactory>,
+        core: Core,
+        watchdog: Option<Duration>,
+        track_log: Option<TrackLog>,
+    ) -> Result<Daemon, DaemonError> {
         let shared = Arc::new(Shared::new(config, factory.describe()));
         let stop = Arc::new(AtomicBool::new(false));
         let (frames_tx, frames_rx) = crossbeam_channel::bounded(config.capture.queue);
         let (status_tx, status_rx) = crossbeam_channel::bounded(capture::STATUS_QUEUE);
         let (control_tx, control_rx) = crossbeam_channel::bounded(pipeline::CONTROL_QUEUE);
+        let (track_sender, track_log) = match track_log {
+            Some(log) => {
+                let (tx, handle) =
+                    log.spawn(Arc::clone(&shared))
+                        .map_err(|source| DaemonError::Thread {
+                            what: "track log",
+                            source,
+                        })?;
+                (Some(tx), Some(handle))
+            }
+            None => (None, None),
+        };
         let capture = capture::Capture {
             factory,
             frames: frames_tx,
@@ -89,6 +115,7 @@ impl Daemon {
             Arc::clone(&shared),
             watchdog,
             Arc::clone(&stop),
+            track_sender,
         );
         let pipeline = std::thread::Builder::new()
             .name("vigil-pipeline".into())
@@ -103,6 +130,7 @@ impl Daemon {
             stop,
             capture: Some(capture),
             pipeline: Some(pipeline),
+            track_log,
         })
     }
 
@@ -118,10 +146,15 @@ impl Daemon {
         self.stop.store(true, Ordering::SeqCst);
         let until = Instant::now() + deadline;
         let mut clean = true;
-        // Capture first: when it ends it drops the frame sender and the pipeline drains out.
-        for handle in [self.capture.take(), self.pipeline.take()]
-            .into_iter()
-            .flatten()
+        // Capture first: when it ends it drops the frame sender and the pipeline drains out;
+        // the pipeline's end drops the track log's sender, and the log flushes and ends.
+        for handle in [
+            self.capture.take(),
+            self.pipeline.take(),
+            self.track_log.take(),
+        ]
+        .into_iter()
+        .flatten()
         {
             while !handle.is_finished() && Instant::now() < until {
                 std::thread::sleep(Duration::from_millis(5));

@@ -11,6 +11,7 @@ use crossbeam_channel::{Receiver, Select};
 use super::capture::{CapturedFrame, StatusMsg};
 use super::events::SourceEvent;
 use super::state::{Counters, Latest, PipelineStats, Shared};
+use super::tracklog::TrackSender;
 use crate::core::{ClassifierModel, Core, CoreConfig, IgnoreMask, Stopwatch};
 use crate::frame::Timestamp;
 
@@ -56,6 +57,7 @@ pub struct Pipeline {
     generation: u64,
     latencies: Vec<u64>,
     latency_next: usize,
+    track_log: Option<TrackSender>,
 }
 
 /// Rates over one tick window.
@@ -74,6 +76,7 @@ impl Pipeline {
         shared: Arc<Shared>,
         watchdog: Option<Duration>,
         stop: Arc<AtomicBool>,
+        track_log: Option<TrackSender>,
     ) -> Pipeline {
         Pipeline {
             core,
@@ -87,6 +90,7 @@ impl Pipeline {
             generation: 0,
             latencies: Vec::with_capacity(LATENCY_WINDOW),
             latency_next: 0,
+            track_log,
         }
     }
 
@@ -155,6 +159,9 @@ impl Pipeline {
         };
         for event in &output.events {
             self.shared.events.publish_core(event, ts.wall);
+        }
+        if let Some(log) = &self.track_log {
+            log.send(frame.seq(), &output.targets);
         }
         self.generation += 1;
         self.shared.latest.store(Arc::new(Latest {

@@ -77,6 +77,8 @@ pub struct Counters {
     pub source_losses: AtomicU64,
     /// Status messages the capture thread could not queue (the pipeline was stuck).
     pub status_dropped: AtomicU64,
+    /// Frames the track log (`vigil run --mot`) fell too far behind to write.
+    pub track_log_dropped: AtomicU64,
 }
 
 impl Counters {

@@ -1,0 +1,104 @@
+//! `vigil run --mot FILE`: the reported targets of every processed frame, written as
+//! MOTChallenge rows by a thread of their own, so a slow disk never holds up the pipeline.
+//!
+//! Frame numbers are the source's frame counter plus one: for a Y4M file or the synthetic
+//! camera the frame's position in the stream, for V4L2 the driver's buffer sequence (which
+//! v4l2loopback counts from the first frame its writer wrote, and which restarts when a
+//! camera is reopened). The same rows `vigil replay --mot` writes for the same frames, so a
+//! clip played into a camera device can be scored against its ground truth.
+
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+
+use crossbeam_channel::{Receiver, Sender, TrySendError};
+
+use super::state::{Counters, Shared};
+use crate::core::Target;
+use crate::mot::push_target_rows;
+
+/// Frames the log may fall behind the pipeline before it drops them (counted in
+/// `frames.track_log_dropped`): a few seconds at camera rates.
+pub const TRACK_LOG_QUEUE: usize = 256;
+
+/// One processed frame's reported targets.
+pub struct TrackRecord {
+    pub seq: u64,
+    pub targets: Vec<Target>,
+}
+
+/// An open track log, before its thread starts.
+pub struct TrackLog {
+    path: PathBuf,
+    out: BufWriter<File>,
+}
+
+impl TrackLog {
+    /// Creates (truncates) `path`.
+    pub fn create(path: &Path) -> io::Result<TrackLog> {
+        Ok(TrackLog {
+            path: path.to_path_buf(),
+            out: BufWriter::new(File::create(path)?),
+        })
+    }
+
+    /// Starts the writer thread; it ends (with the file flushed) when every sender is gone.
+    pub fn spawn(self, shared: Arc<Shared>) -> io::Result<(TrackSender, JoinHandle<()>)> {
+        let (tx, rx) = crossbeam_channel::bounded(TRACK_LOG_QUEUE);
+        let handle = std::thread::Builder::new()
+            .name("vigil-tracklog".into())
+            .spawn(move || self.run(&rx))?;
+        Ok((TrackSender { tx, shared }, handle))
+    }
+
+    fn run(mut self, rx: &Receiver<TrackRecord>) {
+        let mut text = String::new();
+        let mut failed = false;
+        while let Ok(record) = rx.recv() {
+            text.clear();
+            push_target_rows(&mut text, record.seq + 1, &record.targets);
+            let mut result = self.out.write_all(text.as_bytes());
+            // Flush whenever the queue is empty, so the file is current while the daemon
+            // runs and not only at exit.
+            if result.is_ok() && rx.is_empty() {
+                result = self.out.flush();
+            }
+            if let Err(e) = result
+                && !failed
+            {
+                // Logged once: a full disk would otherwise log every frame. The pipeline
+                // goes on regardless.
+                tracing::error!(path = %self.path.display(), error = %e, "track log: write failed");
+                failed = true;
+            }
+        }
+        if let Err(e) = self.out.flush() {
+            tracing::error!(path = %self.path.display(), error = %e, "track log: final flush failed");
+        }
+    }
+}
+
+/// The pipeline's end of the track log: never blocks.
+pub struct TrackSender {
+    tx: Sender<TrackRecord>,
+    shared: Arc<Shared>,
+}
+
+impl TrackSender {
+    /// Queues a frame's targets; when the writer is behind by a full queue the record is
+    /// dropped and counted.
+    pub fn send(&self, seq: u64, targets: &[Target]) {
+        let record = TrackRecord {
+            seq,
+            targets: targets.to_vec(),
+        };
+        match self.tx.try_send(record) {
+            Ok(()) => {}
+            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
+                Counters::add(&self.shared.counters.track_log_dropped, 1);
+            }
+        }
+    }
+}

@@ -109,9 +109,11 @@ impl Daemon {
             })?;
         let pipeline = pipeline::Pipeline::new(
             core,
-            frames_rx,
-            status_rx,
-            control_rx,
+            pipeline::Inputs {
+                frames: frames_rx,
+                status: status_rx,
+                control: control_rx,
+            },
             Arc::clone(&shared),
             watchdog,
             Arc::clone(&stop),

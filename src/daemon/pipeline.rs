@@ -60,6 +60,13 @@ pub struct Pipeline {
     track_log: Option<TrackSender>,
 }
 
+/// The queues the pipeline reads.
+pub struct Inputs {
+    pub frames: Receiver<CapturedFrame>,
+    pub status: Receiver<StatusMsg>,
+    pub control: Receiver<Control>,
+}
+
 /// Rates over one tick window.
 struct Window {
     at: Instant,
@@ -70,9 +77,7 @@ struct Window {
 impl Pipeline {
     pub fn new(
         core: Core,
-        frames: Receiver<CapturedFrame>,
-        status: Receiver<StatusMsg>,
-        control: Receiver<Control>,
+        inputs: Inputs,
         shared: Arc<Shared>,
         watchdog: Option<Duration>,
         stop: Arc<AtomicBool>,
@@ -80,9 +85,9 @@ impl Pipeline {
     ) -> Pipeline {
         Pipeline {
             core,
-            frames,
-            status,
-            control,
+            frames: inputs.frames,
+            status: inputs.status,
+            control: inputs.control,
             shared,
             watchdog,
             stop,

@@ -115,29 +115,59 @@ fn probe_negotiates_every_vivid_format() {
 }
 
 /// The feeder as a child: it fills the loopback until dropped.
-struct Feeder(Child);
+struct Feeder {
+    child: Child,
+    out: BufReader<std::process::ChildStdout>,
+}
 
 impl Feeder {
+    /// Loops `file` (from the harness's feeds) at 640x480 and `fps`.
     fn start(format: &str, file: &str, fps: u32) -> Feeder {
+        Feeder::spawn(
+            format,
+            &env_path("VIGIL_VM_FEEDS").join(file),
+            (640, 480),
+            fps,
+            &[],
+        )
+    }
+
+    fn spawn(
+        format: &str,
+        path: &std::path::Path,
+        (width, height): (u32, u32),
+        fps: u32,
+        extra: &[&str],
+    ) -> Feeder {
         let mut child = Command::new(env_path("VIGIL_VM_FEEDER"))
-            .args([LOOPBACK, format, "640", "480", &fps.to_string()])
-            .arg(env_path("VIGIL_VM_FEEDS").join(file))
+            .args([LOOPBACK, format, &width.to_string(), &height.to_string()])
+            .arg(fps.to_string())
+            .arg(path)
+            .args(extra)
             .stdout(Stdio::piped())
             .spawn()
             .expect("feeder starts");
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .expect("feeder reports");
+        let mut feeder = Feeder {
+            out: BufReader::new(child.stdout.take().unwrap()),
+            child,
+        };
+        let line = feeder.line();
         assert!(line.starts_with("feeding"), "feeder: {line:?}");
-        Feeder(child)
+        feeder
+    }
+
+    /// The feeder's next line of output.
+    fn line(&mut self) -> String {
+        let mut line = String::new();
+        self.out.read_line(&mut line).expect("feeder reports");
+        line
     }
 }
 
 impl Drop for Feeder {
     fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
+        let _ = self.child.kill();
+        let _ = self.child.wait();
     }
 }
 
@@ -205,6 +235,17 @@ struct Daemon {
 impl Daemon {
     /// `source_toml` is the `[source]` table's body; `extra_toml` any further tables.
     fn start(name: &str, port: u16, source_toml: &str, extra_toml: &str) -> Daemon {
+        Daemon::start_with(name, port, source_toml, extra_toml, &[])
+    }
+
+    /// As `start`, with more `vigil run` arguments.
+    fn start_with(
+        name: &str,
+        port: u16,
+        source_toml: &str,
+        extra_toml: &str,
+        args: &[&str],
+    ) -> Daemon {
         let dir = out_dir();
         let config = dir.join(format!("{name}.toml"));
         std::fs::write(&config, format!("[source]\n{source_toml}\n{extra_toml}\n")).unwrap();
@@ -215,6 +256,7 @@ impl Daemon {
             .args(["--listen", &format!("127.0.0.1:{port}")])
             // Corrupt frames are logged at debug: the checks want their reasons.
             .args(["--log-level", "info,vigil::daemon::capture=debug"])
+            .args(args)
             .stdout(Stdio::null())
             .stderr(std::fs::File::create(&log).unwrap())
             .spawn()
@@ -397,6 +439,124 @@ fn daemon_streams_every_vivid_format() {
 fn daemon_streams_mjpg_from_the_loopback() {
     let _feeder = Feeder::start("MJPG", "bars-640x480.mjpg", RUN_FPS);
     check_daemon_format(18110, LOOPBACK, "MJPG", RUN_FPS);
+}
+
+/// `vigil eval --json` of a prediction file against the known clip's ground truth.
+fn eval_known(pred: &std::path::Path) -> Value {
+    let out = vigil()
+        .args(["eval", "--json", "--gt"])
+        .arg(env_path("VIGIL_VM_KNOWN").join("gt.txt"))
+        .arg("--pred")
+        .arg(pred)
+        .output()
+        .expect("vigil eval runs");
+    assert!(out.status.success(), "vigil eval: {}", text(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("eval prints JSON")
+}
+
+/// The known clip (a synthetic scene with ground truth, 320x240 at 15 fps) played into the
+/// loopback in `format`: the daemon's `--mot` log, renumbered from capture sequence to clip
+/// frame, must score within 0.1 MOTA of `vigil replay` on the clip itself.
+fn check_known_clip(port: u16, format: &str, file: &str) {
+    let known = env_path("VIGIL_VM_KNOWN");
+    // Looped (LOOPS 0) with the first frame held: the daemon is stopped before the feeder,
+    // as a camera outlives the daemon, and the frames after the first play are ignored.
+    let mut feeder = Feeder::spawn(format, &known.join(file), (320, 240), 15, &["0", "1"]);
+    let log = out_dir().join(format!("known-{format}.mot"));
+    let d = Daemon::start_with(
+        &format!("known-{format}"),
+        port,
+        &format!(
+            "input = \"{LOOPBACK}\"\nformat = \"{format}\"\nwidth = 320\nheight = 240\nfps = 15"
+        ),
+        // The deep queue absorbs the emulated guest's scheduling hiccups (see above).
+        "[capture]\nqueue = 32",
+        &["--mot", log.to_str().unwrap()],
+    );
+    let s = d.wait_status(&format!("{format} streaming"), START, streaming);
+    // Daemon frame_seq F + k is the driver's buffer sequence S + k within the session.
+    let start = s["source"]["session_start"].clone();
+    let (f0, s0) = (
+        start["frame_seq"]
+            .as_u64()
+            .expect("session_start.frame_seq"),
+        start["source_seq"]
+            .as_u64()
+            .expect("session_start.source_seq"),
+    );
+    // The daemon is reading the held first frame: play the clip.
+    let _ = Command::new("kill")
+        .args(["-USR1", &feeder.child.id().to_string()])
+        .status();
+    let line = feeder.line();
+    let first_seq: u64 = line
+        .trim()
+        .strip_prefix("clip from sequence ")
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("feeder: {line:?}"));
+    let clip_frames = 450;
+    // The daemon's frame_seq of the clip's last frame, and a little more for the queue.
+    let last = f0 + (first_seq - s0) + clip_frames - 1;
+    let s = d.wait_status("the whole clip", Duration::from_secs(120), |s| {
+        s["frame_seq"].as_u64() > Some(last + 15)
+    });
+    assert_eq!(
+        s["source"]["session_start"], start,
+        "one session for the whole clip: {s:#}"
+    );
+    assert_eq!(d.stop().code(), Some(0));
+    drop(feeder);
+    let frames = &s["frames"];
+    // A MOT row's frame is frame_seq + 1, which was driver sequence frame_seq - f0 + s0; clip
+    // frame i (1-based) was driver sequence first_seq + i - 1.
+    let mut renumbered = String::new();
+    let mut rows = 0;
+    for row in std::fs::read_to_string(&log)
+        .expect("the --mot log")
+        .lines()
+    {
+        let (frame, rest) = row.split_once(',').expect("a MOT row");
+        let frame_seq = frame.parse::<u64>().expect("a frame number") - 1;
+        let Some(clip_frame) = (frame_seq + s0 + 1).checked_sub(f0 + first_seq) else {
+            continue; // the held first frame, before the clip played
+        };
+        if (1..=clip_frames).contains(&clip_frame) {
+            renumbered.push_str(&format!("{clip_frame},{rest}\n"));
+            rows += 1;
+        }
+    }
+    let renumbered_path = out_dir().join(format!("known-{format}.clip.mot"));
+    std::fs::write(&renumbered_path, renumbered).unwrap();
+    let run = eval_known(&renumbered_path);
+    let replay = eval_known(&known.join("replay.txt"));
+    let (run_mota, replay_mota) = (
+        run["mota"].as_f64().unwrap(),
+        replay["mota"].as_f64().unwrap(),
+    );
+    println!(
+        "known clip {format}: MOTA {run_mota:.3} through the loopback vs {replay_mota:.3} replayed \
+         (IDF1 {:.3} vs {:.3}); {rows} rows; captured {}, processed {}, dropped {}, corrupt {}, \
+         driver gaps {}; clip from sequence {first_seq}",
+        run["idf1"].as_f64().unwrap_or(f64::NAN),
+        replay["idf1"].as_f64().unwrap_or(f64::NAN),
+        frames["captured"],
+        frames["processed"],
+        frames["dropped"],
+        frames["corrupt"],
+        frames["driver_gaps"],
+    );
+    assert!(rows > 0, "the daemon reported targets on the clip");
+    assert!(
+        (run_mota - replay_mota).abs() <= 0.1,
+        "{format}: MOTA {run_mota:.3} through the loopback, {replay_mota:.3} replayed"
+    );
+}
+
+#[test]
+#[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
+fn known_clip_scores_as_replay_through_the_loopback() {
+    check_known_clip(18150, "YUYV", "clip.yuyv");
+    check_known_clip(18151, "MJPG", "clip.mjpg");
 }
 
 fn v4l2_ctl(device: &str, control: &str) {

@@ -165,6 +165,7 @@ async fn status(State(state): State<AppState>) -> Json<serde_json::Value> {
             "state": source.state,
             "since": rfc3339(source.since),
             "last_error": source.last_error,
+            "session_start": source.session_start,
         },
         "fps_captured": stats.fps_captured,
         "fps_processed": stats.fps_processed,

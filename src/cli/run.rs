@@ -12,6 +12,7 @@ use tokio::sync::watch;
 use vigil::api::{self, ApiOptions, AppState};
 use vigil::config::{Config, ConfigError};
 use vigil::core::{ClassifierModel, Core, IgnoreMask};
+use vigil::daemon::state::Counters;
 use vigil::daemon::{Control, Daemon, SourceSpec, TrackLog};
 
 /// How long shutdown may take in all (the service manager gets an exit within 2 s).
@@ -30,8 +31,8 @@ pub struct RunArgs {
     #[arg(long)]
     listen: Option<String>,
     /// Also write every processed frame's targets to FILE as MOTChallenge rows
-    /// (frame,id,left,top,width,height,conf,class,-1,-1; frame = the source's frame counter
-    /// + 1, for V4L2 the driver's buffer sequence), as `vigil replay --mot` does.
+    /// (frame,id,left,top,width,height,conf,class,-1,-1; frame = the daemon's frame_seq + 1,
+    /// as in events and the API), as `vigil replay --mot` does.
     #[arg(long, value_name = "FILE")]
     mot: Option<PathBuf>,
 }
@@ -181,9 +182,22 @@ async fn serve(prepared: Prepared, args: RunArgs) -> anyhow::Result<ExitCode> {
     // a driver call) is abandoned: the process exits anyway.
     let threads_clean = tokio::task::block_in_place(|| daemon.shutdown(SHUTDOWN_BUDGET / 2));
     let _ = stop_tx.send(true);
-    let server_clean = tokio::time::timeout(SHUTDOWN_BUDGET / 2, server)
-        .await
-        .is_ok();
+    // Upgraded websockets are not connections graceful shutdown waits for: wait for their
+    // sessions to send the close frame and end, or the runtime's end would cut them off.
+    let streams_closed = async {
+        let c = &daemon.shared.clients;
+        while Counters::get(&c.events_ws) + Counters::get(&c.targets_ws) + Counters::get(&c.mjpeg)
+            > 0
+        {
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        }
+    };
+    let server_clean = tokio::time::timeout(SHUTDOWN_BUDGET / 2, async {
+        let _ = server.await;
+        streams_closed.await;
+    })
+    .await
+    .is_ok();
     if !threads_clean || !server_clean {
         tracing::warn!(threads_clean, server_clean, "shutdown budget ran out");
     }

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant, SystemTime};
 use crossbeam_channel::{Receiver, Sender, TrySendError};
 
 use super::source::SourceFactory;
-use super::state::{Counters, Shared, SourceState};
+use super::state::{Counters, SessionStart, Shared, SourceState};
 use crate::config::CaptureConfig;
 use crate::frame::Frame;
 use crate::source::{FrameSource, SourceError, SourceInfo};
@@ -77,7 +77,10 @@ impl Capture {
         while !self.stopping() {
             let mut source = match self.factory.open() {
                 Ok(source) => source,
-                Err(SourceError::Config(message)) => {
+                // A device that streamed before and now looks wrong is retried: a
+                // v4l2loopback node whose writer went away stops offering capture until a
+                // writer comes back.
+                Err(SourceError::Config(message)) if session == 0 => {
                     tracing::error!(%input, %message, "source cannot be opened; not retrying");
                     self.shared
                         .set_source(SourceState::Failed, Some(message), None);
@@ -162,6 +165,12 @@ impl Capture {
                 _ => {}
             }
             last = Some(src_seq);
+            if base.is_none() {
+                self.shared.set_session_start(SessionStart {
+                    frame_seq: *next_seq,
+                    source_seq: src_seq,
+                });
+            }
             let (first_src, first_daemon) = *base.get_or_insert((src_seq, *next_seq));
             let seq = first_daemon + (src_seq - first_src);
             *next_seq = seq + 1;
@@ -237,4 +246,131 @@ fn restamp(frame: Frame, seq: u64) -> Result<Frame, crate::frame::FrameError> {
         frame.timestamp(),
     );
     Frame::new(frame.into_buf(), w, h, s, seq, ts)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::VecDeque;
+
+    use super::*;
+    use crate::config::Config;
+    use crate::source::{Rational, SourceKind};
+
+    /// What one `open` of the scripted source does.
+    enum Open {
+        /// Opens, delivers this many frames, then ends.
+        Frames(u64),
+        /// Refuses with a configuration error (a node that is not a capture device).
+        NotCapture,
+    }
+
+    struct Frames {
+        info: SourceInfo,
+        left: u64,
+        seq: u64,
+    }
+
+    impl FrameSource for Frames {
+        fn info(&self) -> &SourceInfo {
+            &self.info
+        }
+        fn next_frame(&mut self) -> Result<Option<Frame>, SourceError> {
+            if self.left == 0 {
+                return Ok(None);
+            }
+            self.left -= 1;
+            self.seq += 1;
+            Ok(Some(Frame::from_vec(2, 2, vec![0; 4], self.seq)?))
+        }
+    }
+
+    struct Scripted(VecDeque<Open>);
+
+    impl SourceFactory for Scripted {
+        fn open(&mut self) -> Result<Box<dyn FrameSource>, SourceError> {
+            match self.0.pop_front() {
+                Some(Open::Frames(n)) => Ok(Box::new(Frames {
+                    info: SourceInfo {
+                        kind: SourceKind::Synthetic,
+                        name: "scripted".into(),
+                        detail: String::new(),
+                        format: "GREY".into(),
+                        width: 2,
+                        height: 2,
+                        fps: Some(Rational::new(30, 1)),
+                    },
+                    left: n,
+                    seq: 0,
+                })),
+                Some(Open::NotCapture) => Err(SourceError::Config("not a capture device".into())),
+                // The script is over: the device is gone for good.
+                None => Err(SourceError::Io {
+                    what: "scripted".into(),
+                    source: std::io::ErrorKind::NotFound.into(),
+                }),
+            }
+        }
+        fn describe(&self) -> String {
+            "scripted".into()
+        }
+    }
+
+    /// Runs a capture thread on `script` until `done` holds of the shared state (or 5 s),
+    /// draining frames as a pipeline would; returns the shared state.
+    fn capture(script: Vec<Open>, done: impl Fn(&Shared) -> bool) -> Arc<Shared> {
+        let shared = Arc::new(Shared::new(&Config::default(), "scripted".into()));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (frames, frames_rx) = crossbeam_channel::bounded(64);
+        let (status, _status_rx) = crossbeam_channel::bounded(STATUS_QUEUE);
+        let capture = Capture {
+            factory: Box::new(Scripted(script.into())),
+            frames,
+            frames_drain: frames_rx.clone(),
+            status,
+            shared: Arc::clone(&shared),
+            config: CaptureConfig {
+                queue: 64,
+                reconnect_min_ms: 1,
+                reconnect_max_ms: 4,
+            },
+            stop: Arc::clone(&stop),
+        };
+        let thread = std::thread::spawn(move || capture.run());
+        let until = Instant::now() + Duration::from_secs(5);
+        while !done(&shared) && Instant::now() < until {
+            while frames_rx.try_recv().is_ok() {}
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        stop.store(true, Ordering::SeqCst);
+        thread.join().unwrap();
+        shared
+    }
+
+    #[test]
+    fn a_node_that_never_was_a_capture_device_is_not_retried() {
+        let shared = capture(vec![Open::NotCapture, Open::Frames(3)], |s| {
+            s.source.load().state == SourceState::Failed
+        });
+        assert_eq!(shared.source.load().state, SourceState::Failed);
+        assert_eq!(Counters::get(&shared.counters.captured), 0);
+    }
+
+    #[test]
+    fn a_device_that_streamed_before_is_retried_when_it_looks_wrong() {
+        // A v4l2loopback node whose writer left offers no capture until a writer returns.
+        let shared = capture(
+            vec![
+                Open::Frames(3),
+                Open::NotCapture,
+                Open::NotCapture,
+                Open::Frames(3),
+            ],
+            |s| Counters::get(&s.counters.captured) == 6,
+        );
+        assert_eq!(Counters::get(&shared.counters.captured), 6);
+        assert_ne!(shared.source.load().state, SourceState::Failed);
+        let start = shared.source.load().session_start.expect("a session start");
+        // The second session's first frame: source seq 1, daemon frame 3 (after 0, 1, 2).
+        assert_eq!((start.frame_seq, start.source_seq), (3, 1));
+    }
 }

@@ -38,6 +38,18 @@ pub struct SourceStatus {
     pub last_error: Option<String>,
     /// What the source granted, once it opened.
     pub info: Option<SourceInfo>,
+    /// How the current session's frames are numbered, once its first frame arrived.
+    pub session_start: Option<SessionStart>,
+}
+
+/// The first frame of a streaming session: the daemon's frame number for it (`frame_seq` in
+/// the API and events, which keeps increasing across reopens) and the source's own (for
+/// V4L2 the driver's buffer sequence). Later frames of the session keep the same offset, so
+/// a frame's source number is `frame_seq - frame_seq_at_start + source_seq_at_start`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SessionStart {
+    pub frame_seq: u64,
+    pub source_seq: u64,
 }
 
 /// The pipeline's latest result: the frame it ran on and what the core made of it.
@@ -171,6 +183,7 @@ impl Shared {
                 since: SystemTime::now(),
                 last_error: None,
                 info: None,
+                session_start: None,
             }),
             latest: ArcSwap::from_pointee(Latest::default()),
             stats: ArcSwap::from_pointee(PipelineStats::default()),
@@ -191,6 +204,16 @@ impl Shared {
             },
             last_error: error.or_else(|| old.last_error.clone()),
             info: info.or_else(|| old.info.clone()),
+            session_start: old.session_start,
+        }));
+    }
+
+    /// Records the numbering of a session's first frame (from the capture thread).
+    pub fn set_session_start(&self, start: SessionStart) {
+        let old = self.source.load();
+        self.source.store(Arc::new(SourceStatus {
+            session_start: Some(start),
+            ..SourceStatus::clone(&old)
         }));
     }
 }

@@ -1,11 +1,11 @@
 //! `vigil run --mot FILE`: the reported targets of every processed frame, written as
 //! MOTChallenge rows by a thread of their own, so a slow disk never holds up the pipeline.
 //!
-//! Frame numbers are the source's frame counter plus one: for a Y4M file or the synthetic
-//! camera the frame's position in the stream, for V4L2 the driver's buffer sequence (which
-//! v4l2loopback counts from the first frame its writer wrote, and which restarts when a
-//! camera is reopened). The same rows `vigil replay --mot` writes for the same frames, so a
-//! clip played into a camera device can be scored against its ground truth.
+//! Frame numbers are the daemon's `frame_seq` plus one (as in events and the API: they
+//! keep increasing across reopens, and keep the source's gaps). For a Y4M file played once
+//! they are the file's own 1-based frame numbers, the rows `vigil replay --mot` writes for
+//! the same frames; for a camera, `/api/v1/status` `source.session_start` maps them to the
+//! driver's buffer sequence.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};

@@ -2,14 +2,20 @@
  * loopback capture node behaves like a camera at a fixed rate. Built static on the host
  * (the guest runs it under emulation, where ffmpeg needs seconds just to start).
  *
- *   feeder DEVICE YUYV|MJPG WIDTH HEIGHT FPS FILE [LOOPS]
+ *   feeder DEVICE YUYV|MJPG WIDTH HEIGHT FPS FILE [LOOPS [HOLD]]
  *
  * YUYV files are WIDTH*HEIGHT*2-byte frames back to back; MJPG files are JPEGs back to back
  * (ffmpeg -f mjpeg), split at each end-of-image marker: JPEG byte stuffing keeps FF D9 out of
  * the entropy-coded data. LOOPS 0 (the default) repeats forever. Prints "feeding" once the
- * first frame is written. */
+ * first frame is written.
+ *
+ * HOLD 1: a known clip through the real path. The first frame is written again and again
+ * (a still scene) until SIGUSR1, so the reader can start at leisure; then the clip plays
+ * from its first frame and the feeder prints "clip from sequence K": v4l2loopback numbers
+ * buffers by writes since the writer opened, so capture sequence K + i is clip frame i. */
 #define _GNU_SOURCE
 #include <errno.h>
+#include <signal.h>
 #include <fcntl.h>
 #include <linux/videodev2.h>
 #include <stdio.h>
@@ -26,6 +32,19 @@ static void die(const char *what) {
 }
 
 struct frame { const unsigned char *data; size_t len; };
+
+static volatile sig_atomic_t go;
+static void on_usr1(int sig) { (void)sig; go = 1; }
+
+static void wait_period(struct timespec *next, long period_ns) {
+    next->tv_nsec += period_ns;
+    while (next->tv_nsec >= 1000000000L) {
+        next->tv_nsec -= 1000000000L;
+        next->tv_sec++;
+    }
+    while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, next, NULL) == EINTR) {
+    }
+}
 
 static size_t split(const unsigned char *d, size_t n, int mjpg, size_t fsize, struct frame **out) {
     size_t cap = 64, count = 0;
@@ -60,6 +79,12 @@ int main(int argc, char **argv) {
     int mjpg = strcmp(argv[2], "MJPG") == 0;
     unsigned w = atoi(argv[3]), h = atoi(argv[4]), fps = atoi(argv[5]);
     long loops = argc > 7 ? atol(argv[7]) : 0;
+    int hold = argc > 8 && atoi(argv[8]) == 1;
+    if (hold) {
+        struct sigaction sa = {.sa_handler = on_usr1};
+        sigemptyset(&sa.sa_mask);
+        if (sigaction(SIGUSR1, &sa, NULL) < 0) die("sigaction");
+    }
 
     int in = open(argv[6], O_RDONLY);
     if (in < 0) die(argv[6]);
@@ -100,20 +125,28 @@ int main(int argc, char **argv) {
     struct timespec next;
     clock_gettime(CLOCK_MONOTONIC, &next);
     long period_ns = 1000000000L / fps;
+    long written = 0;
+    if (hold) {
+        printf("feeding %zu frames of %s %ux%u at %u fps, holding the first\n", n, argv[2], w, h,
+               fps);
+        fflush(stdout);
+        while (!go) {
+            if (write(fd, frames[0].data, frames[0].len) < 0) die("write");
+            written++;
+            wait_period(&next, period_ns);
+        }
+        printf("clip from sequence %ld\n", written);
+        fflush(stdout);
+    }
     for (long loop = 0; loops == 0 || loop < loops; loop++) {
         for (size_t i = 0; i < n; i++) {
             if (write(fd, frames[i].data, frames[i].len) < 0) die("write");
-            if (loop == 0 && i == 0) {
+            written++;
+            if (!hold && loop == 0 && i == 0) {
                 printf("feeding %zu frames of %s %ux%u at %u fps\n", n, argv[2], w, h, fps);
                 fflush(stdout);
             }
-            next.tv_nsec += period_ns;
-            while (next.tv_nsec >= 1000000000L) {
-                next.tv_nsec -= 1000000000L;
-                next.tv_sec++;
-            }
-            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL) == EINTR) {
-            }
+            wait_period(&next, period_ns);
         }
     }
     return 0;

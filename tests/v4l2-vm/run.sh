@@ -149,6 +149,21 @@ if [ ! -s "$feeds/bars-640x480.mjpg" ]; then
     ffmpeg -v error -y -f lavfi -i "$src" -t 2 -pix_fmt yuvj422p -c:v mjpeg -q:v 5 -f mjpeg \
         "$feeds/bars-640x480.mjpg"
 fi
+# A synthetic clip with ground truth for the known-clip check: the same frames as YUYV
+# (luma bit for bit: full range in, full range out) and as MJPG, and `vigil replay` of the
+# clip itself, which the run through the loopback is scored against.
+known=$feeds/known-mixed-traffic-301
+if [ ! -s "$known/replay.txt" ] || [ "$bindir/vigil" -nt "$known/replay.txt" ]; then
+    rm -rf "$known"
+    "$bindir/vigil" synth --scene mixed-traffic --seed 301 --out "$known" >/dev/null
+    full="scale=in_range=full:out_range=full"
+    ffmpeg -v error -y -i "$known/clip.y4m" -vf "$full" -pix_fmt yuyv422 -f rawvideo \
+        "$known/clip.yuyv"
+    ffmpeg -v error -y -i "$known/clip.y4m" -vf "$full" -pix_fmt yuvj422p -c:v mjpeg -q:v 3 \
+        -f mjpeg "$known/clip.mjpg"
+    "$bindir/vigil" replay "$known/clip.y4m" --mot "$known/replay.txt" ||
+        die "vigil replay of the known clip failed"
+fi
 capture_testdata=${VIGIL_VM_CAPTURE_TESTDATA:-0}
 if [ "$capture_testdata" = 1 ] && [ ! -s "$feeds/testsrc-320x240.mjpg" ]; then
     ffmpeg -v error -y -f lavfi -i testsrc2=size=320x240:rate=30 -t 1 -pix_fmt yuvj422p \
@@ -164,7 +179,7 @@ trap 'rm -rf "$cache/last-run"; cp -r "$out" "$cache/last-run" 2>/dev/null; rm -
     echo "export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin:${CARGO_HOME:-/root/.cargo}/bin"
     echo "export HOME=/root TERM=dumb RUST_BACKTRACE=1"
     echo "export VIGIL_VM=1 VIGIL_VM_FEEDER=$feeder VIGIL_VM_FEEDS=$feeds VIGIL_VM_OUT=$out"
-    echo "export VIGIL_BIN=$bindir/vigil"
+    echo "export VIGIL_BIN=$bindir/vigil VIGIL_VM_KNOWN=$known"
     echo "cd $root"
     if [ "$capture_testdata" = 1 ]; then
         echo "mkdir -p $out/testdata"

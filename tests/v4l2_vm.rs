@@ -454,23 +454,34 @@ fn eval_known(pred: &std::path::Path) -> Value {
     serde_json::from_slice(&out.stdout).expect("eval prints JSON")
 }
 
-/// The known clip (a synthetic scene with ground truth, 320x240 at 15 fps) played into the
+/// The rate the known clip is played at: below the clip's own 15 fps, because the guest's
+/// emulated CPU (10-30x slower than the host) decodes and tracks slower than a camera box;
+/// the core sees the same frames at any rate.
+const KNOWN_FPS: u32 = 10;
+
+/// The known clip (a synthetic scene with ground truth, 320x240, made at 15 fps) played into the
 /// loopback in `format`: the daemon's `--mot` log, renumbered from capture sequence to clip
 /// frame, must score within 0.1 MOTA of `vigil replay` on the clip itself.
 fn check_known_clip(port: u16, format: &str, file: &str) {
     let known = env_path("VIGIL_VM_KNOWN");
     // Looped (LOOPS 0) with the first frame held: the daemon is stopped before the feeder,
     // as a camera outlives the daemon, and the frames after the first play are ignored.
-    let mut feeder = Feeder::spawn(format, &known.join(file), (320, 240), 15, &["0", "1"]);
+    let mut feeder = Feeder::spawn(
+        format,
+        &known.join(file),
+        (320, 240),
+        KNOWN_FPS,
+        &["0", "1"],
+    );
     let log = out_dir().join(format!("known-{format}.mot"));
     let d = Daemon::start_with(
         &format!("known-{format}"),
         port,
         &format!(
-            "input = \"{LOOPBACK}\"\nformat = \"{format}\"\nwidth = 320\nheight = 240\nfps = 15"
+            "input = \"{LOOPBACK}\"\nformat = \"{format}\"\nwidth = 320\nheight = 240\nfps = {KNOWN_FPS}"
         ),
         // The deep queue absorbs the emulated guest's scheduling hiccups (see above).
-        "[capture]\nqueue = 32",
+        "[capture]\nqueue = 64",
         &["--mot", log.to_str().unwrap()],
     );
     let s = d.wait_status(&format!("{format} streaming"), START, streaming);
@@ -720,4 +731,163 @@ fn daemon_retries_a_missing_device_and_says_so() {
     assert_eq!(s["frames"]["processed"], 0);
     println!("missing device: state reconnecting, last error {err:?}");
     assert!(d.stop().success());
+}
+
+// --- under systemd -------------------------------------------------------------------------
+
+/// Runs `cmd` with sh; its stdout, or a panic with its stderr.
+fn sh(cmd: &str) -> String {
+    let out = Command::new("sh")
+        .args(["-c", cmd])
+        .output()
+        .expect("sh runs");
+    assert!(
+        out.status.success(),
+        "{cmd}: {}{}",
+        text(&out.stdout),
+        text(&out.stderr)
+    );
+    text(&out.stdout)
+}
+
+/// `systemctl show vigil -p NAME --value`.
+fn unit_property(name: &str) -> String {
+    sh(&format!("systemctl show vigil -p {name} --value"))
+        .trim()
+        .to_string()
+}
+
+/// Polls a unit property until `ok` holds of it, for at most `within`.
+fn wait_unit(name: &str, within: Duration, ok: impl Fn(&str) -> bool) -> String {
+    let start = Instant::now();
+    loop {
+        let value = unit_property(name);
+        if ok(&value) {
+            return value;
+        }
+        assert!(
+            start.elapsed() < within,
+            "vigil.service {name}={value} after {within:?}; journal:\n{}",
+            sh("journalctl -u vigil --no-pager -n 40 || true")
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
+const SERVICE_PORT: u16 = 18160;
+
+/// GET `/api/v1/status` of the service, if it answers.
+fn service_status() -> Option<Value> {
+    ureq::get(&format!("http://127.0.0.1:{SERVICE_PORT}/api/v1/status"))
+        .timeout(Duration::from_secs(5))
+        .call()
+        .ok()?
+        .into_json()
+        .ok()
+}
+
+/// The unit file as shipped, installed the way README's "Running vigil as a service" says,
+/// on vivid: `systemctl start` returns once vigil has sent READY=1, stop is clean, and a hung
+/// pipeline (the whole process stopped with SIGSTOP, so no WATCHDOG=1 comes) is killed and
+/// restarted by the watchdog. The watchdog period is shortened to 4 s by a drop-in so the
+/// check takes seconds, not the shipped 10 s.
+#[test]
+#[ignore = "needs systemd as PID 1 in the VM: run `make test-v4l2`"]
+fn service_runs_under_systemd() {
+    let pid1 = std::fs::read_to_string("/proc/1/comm").unwrap_or_default();
+    assert_eq!(pid1.trim(), "systemd", "PID 1 is not systemd");
+    let root = env_path("VIGIL_VM_ROOT");
+    let bin = std::env::var("VIGIL_BIN").expect("VIGIL_BIN");
+    // Without udev rules in the guest's boot, give the nodes the group and mode udev gives.
+    sh("chgrp video /dev/video* && chmod 0660 /dev/video*");
+    sh(&format!("install -m 0755 {bin} /usr/local/bin/vigil"));
+    sh("id vigil >/dev/null 2>&1 || \
+        useradd --system --no-create-home --shell /usr/sbin/nologin --groups video vigil");
+    sh("install -d -m 0750 -o root -g vigil /etc/vigil");
+    let config = format!(
+        "[source]\ninput = \"{VIVID}\"\nformat = \"YUYV\"\nwidth = 320\nheight = 240\nfps = 10\n\
+         [api]\nlisten = \"127.0.0.1:{SERVICE_PORT}\"\n"
+    );
+    std::fs::write(out_dir().join("service.toml"), &config).unwrap();
+    sh(&format!(
+        "install -m 0640 -o root -g vigil {}/service.toml /etc/vigil/vigil.toml",
+        out_dir().display()
+    ));
+    sh(&format!(
+        "install -m 0644 {}/systemd/vigil.service /etc/systemd/system/vigil.service",
+        root.display()
+    ));
+    sh("mkdir -p /etc/systemd/system/vigil.service.d && \
+        printf '[Service]\\nWatchdogSec=4\\n' >/etc/systemd/system/vigil.service.d/vm.conf");
+    sh("systemctl daemon-reload");
+
+    // Type=notify: start returns when vigil says READY=1 (after the API listens).
+    let t0 = Instant::now();
+    sh("systemctl start vigil");
+    let started = t0.elapsed();
+    assert_eq!(unit_property("ActiveState"), "active");
+    assert_eq!(unit_property("Type"), "notify");
+    let status = service_status().expect("the API answers as soon as start returns");
+    let pid = unit_property("MainPID");
+    println!(
+        "systemctl start: active after {:.1} s (READY=1); source {}",
+        started.as_secs_f64(),
+        status["source"]["state"]
+    );
+    let start = Instant::now();
+    while service_status().is_none_or(|s| s["source"]["state"] != "streaming") {
+        assert!(
+            start.elapsed() < START,
+            "vivid never streamed under the service"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    // Fed by the pipeline: no watchdog kill over three periods.
+    std::thread::sleep(Duration::from_secs(12));
+    assert_eq!(unit_property("NRestarts"), "0");
+    assert_eq!(unit_property("MainPID"), pid, "the same process all along");
+    assert!(service_status().is_some());
+
+    // A clean stop: SIGTERM, exit 0, well inside TimeoutStopSec.
+    let t0 = Instant::now();
+    sh("systemctl stop vigil");
+    let stopped = t0.elapsed();
+    assert_eq!(unit_property("ActiveState"), "inactive");
+    assert_eq!(unit_property("Result"), "success");
+    assert_eq!(unit_property("ExecMainStatus"), "0");
+    assert!(service_status().is_none(), "the API is gone");
+    println!(
+        "systemctl stop: inactive after {:.2} s, exit status 0",
+        stopped.as_secs_f64()
+    );
+
+    // Hung: no WATCHDOG=1 for WatchdogSec, so systemd kills it (SIGABRT) and restarts it.
+    sh("systemctl start vigil");
+    let pid = unit_property("MainPID");
+    let t0 = Instant::now();
+    sh(&format!("kill -STOP {pid}"));
+    wait_unit("NRestarts", Duration::from_secs(30), |n| n == "1");
+    let restarted = t0.elapsed();
+    wait_unit("ActiveState", Duration::from_secs(30), |s| s == "active");
+    let new_pid = unit_property("MainPID");
+    assert_ne!(new_pid, pid, "a new process");
+    let journal = sh("journalctl -u vigil --no-pager || true");
+    assert!(
+        journal.contains("Watchdog timeout"),
+        "systemd says why it restarted it:\n{journal}"
+    );
+    let start = Instant::now();
+    while service_status().is_none_or(|s| s["source"]["state"] != "streaming") {
+        assert!(
+            start.elapsed() < START,
+            "the restarted service never streamed"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    println!(
+        "hung pipeline: watchdog restart {:.1} s after SIGSTOP (WatchdogSec=4, RestartSec=2), \
+         streaming again as pid {new_pid}",
+        restarted.as_secs_f64()
+    );
+    sh("systemctl stop vigil");
 }

@@ -43,6 +43,40 @@ $bb insmod /modules/vivid.ko n_devs=1 || fail "insmod vivid"
 $bb insmod /modules/v4l2loopback.ko devices=1 video_nr=9 exclusive_caps=1 \
     card_label=vigil-loopback max_buffers=4 || fail "insmod v4l2loopback"
 
+# vigil_init=systemd: the root's own systemd becomes PID 1 (for the service check). It
+# boots to vigil-vm.target, whose one service runs the command and powers off. The units
+# live in the RAM overlay: the host's root is never written.
+if $bb grep -qw vigil_init=systemd /proc/cmdline; then
+    units=/newroot/etc/systemd/system
+    $bb mkdir -p $units
+    {
+        echo "#!/bin/sh"
+        echo "/bin/sh $out/cmd >$out/guest.log 2>&1"
+        echo "echo \$? >$out/rc"
+        echo "sync"
+        echo "systemctl poweroff --force --force"
+    } >/newroot/vigil-vm-checks.sh
+    {
+        echo "[Unit]"
+        echo "Description=vigil checks under systemd"
+        echo "After=sysinit.target"
+        echo "[Service]"
+        echo "Type=oneshot"
+        echo "ExecStart=/bin/sh /vigil-vm-checks.sh"
+    } >$units/vigil-vm-checks.service
+    {
+        echo "[Unit]"
+        echo "Description=vigil VM checks"
+        echo "Wants=vigil-vm-checks.service"
+        echo "AllowIsolate=yes"
+    } >$units/vigil-vm.target
+    # The default target, not systemd.unit= on the command line: systemd may take the root
+    # for a container's (it is this machine's) and then ignores the kernel command line.
+    $bb ln -sf vigil-vm.target $units/default.target
+    # systemd finds /proc, /sys, /dev and /run mounted and keeps them.
+    exec $bb switch_root /newroot /lib/systemd/systemd
+fi
+
 $bb chroot /newroot /bin/sh "$out/cmd" >"/newroot$out/guest.log" 2>&1
 echo $? >"/newroot$out/rc"
 $bb sync

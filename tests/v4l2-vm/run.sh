@@ -155,13 +155,13 @@ fi
 known=$feeds/known-mixed-traffic-301
 if [ ! -s "$known/replay.txt" ] || [ "$bindir/vigil" -nt "$known/replay.txt" ]; then
     rm -rf "$known"
-    "$bindir/vigil" synth --scene mixed-traffic --seed 301 --out "$known" >/dev/null
+    "$bindir/vigil" --log-level warn synth --scene mixed-traffic --seed 301 --out "$known" >/dev/null
     full="scale=in_range=full:out_range=full"
     ffmpeg -v error -y -i "$known/clip.y4m" -vf "$full" -pix_fmt yuyv422 -f rawvideo \
         "$known/clip.yuyv"
     ffmpeg -v error -y -i "$known/clip.y4m" -vf "$full" -pix_fmt yuvj422p -c:v mjpeg -q:v 3 \
         -f mjpeg "$known/clip.mjpg"
-    "$bindir/vigil" replay "$known/clip.y4m" --mot "$known/replay.txt" ||
+    "$bindir/vigil" --log-level warn replay "$known/clip.y4m" --mot "$known/replay.txt" ||
         die "vigil replay of the known clip failed"
 fi
 capture_testdata=${VIGIL_VM_CAPTURE_TESTDATA:-0}
@@ -171,61 +171,88 @@ if [ "$capture_testdata" = 1 ] && [ ! -s "$feeds/testsrc-320x240.mjpg" ]; then
 fi
 
 # --- boot ------------------------------------------------------------------------------------
-out=$(mktemp -d "${TMPDIR:-/tmp}/vigil-v4l2-vm.XXXXXX")
-# The daemon logs and configs of the last run are kept in $cache/last-run.
-trap 'rm -rf "$cache/last-run"; cp -r "$out" "$cache/last-run" 2>/dev/null; rm -rf "$out"' EXIT
-: >"$out/guest.log"
-{
-    echo "export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin:${CARGO_HOME:-/root/.cargo}/bin"
-    echo "export HOME=/root TERM=dumb RUST_BACKTRACE=1"
-    echo "export VIGIL_VM=1 VIGIL_VM_FEEDER=$feeder VIGIL_VM_FEEDS=$feeds VIGIL_VM_OUT=$out"
-    echo "export VIGIL_BIN=$bindir/vigil VIGIL_VM_KNOWN=$known"
-    echo "cd $root"
-    if [ "$capture_testdata" = 1 ]; then
-        echo "mkdir -p $out/testdata"
-        echo "$feeder /dev/video9 MJPG 320 240 30 $feeds/testsrc-320x240.mjpg >/dev/null &"
-        echo "sleep 1"
-        echo "exec sh $here/guest/capture-testdata.sh $out/testdata /dev/video9"
-    else
-        printf 'exec %q --ignored --test-threads=1 --nocapture' "$checks"
-        printf ' %q' "$@"
-        echo
-    fi
-} >"$out/cmd"
-
 accel="-accel tcg,thread=multi -cpu max"
 if [ -w /dev/kvm ] && grep -qwE 'vmx|svm' /proc/cpuinfo; then
     accel="-accel kvm -cpu host"
 fi
-say "booting $kver under qemu (${accel%% -cpu*}), $cpus CPUs, timeout ${timeout_s}s"
-# shellcheck disable=SC2086 # $accel is several words
-timeout --foreground -k 5 "$timeout_s" qemu-system-x86_64 -nodefaults -no-reboot -M q35 $accel \
-    -smp "$cpus" -m "$mem" -display none -serial "file:$out/console.log" \
-    -kernel "$vmlinux" -initrd "$initrd" \
-    -append "console=ttyS0 quiet mitigations=off cryptomgr.notests panic=-1 vigil_out=$out" \
-    -fsdev local,id=hostroot,path=/,security_model=none,readonly=on,multidevs=remap \
-    -device virtio-9p-pci,fsdev=hostroot,mount_tag=hostroot \
-    -fsdev local,id=out,path="$out",security_model=none \
-    -device virtio-9p-pci,fsdev=out,mount_tag=out &
-qemu=$!
-tail -n +1 -f --pid=$qemu "$out/guest.log" &
-wait $qemu && qrc=0 || qrc=$?
-sleep 0.3
-elapsed=$(($(date +%s) - start))
-if [ $qrc = 124 ] || [ $qrc = 137 ]; then
-    tail -n 40 "$out/console.log" >&2 || true
-    die "the VM did not finish within ${timeout_s}s (VIGIL_VM_TIMEOUT)"
-fi
-if [ ! -s "$out/rc" ]; then
-    tail -n 60 "$out/console.log" >&2 || true
-    die "the VM stopped before the checks finished (qemu status $qrc; guest console above)"
-fi
-rc=$(cat "$out/rc")
-[ "$rc" = 0 ] || die "V4L2 checks failed in the VM (status $rc; log above), after ${elapsed}s"
+
+booted=()
+keep_logs() {
+    local b
+    for b in "${booted[@]}"; do
+        rm -rf "$cache/last-${b%%=*}"
+        cp -r "${b#*=}" "$cache/last-${b%%=*}" 2>/dev/null || true
+        rm -rf "${b#*=}"
+    done
+}
+trap keep_logs EXIT
+
+# boot NAME CMDLINE-EXTRA COMMAND...: boots the guest, runs COMMAND (with the checks'
+# environment) as root, and leaves its status in $out/rc. The daemon logs and configs of
+# the last boot of each kind are kept in $cache/last-NAME.
+boot() {
+    local name=$1 append=$2
+    shift 2
+    out=$(mktemp -d "${TMPDIR:-/tmp}/vigil-v4l2-vm.XXXXXX")
+    booted+=("$name=$out")
+    : >"$out/guest.log"
+    {
+        echo "export PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin:${CARGO_HOME:-/root/.cargo}/bin"
+        echo "export HOME=/root TERM=dumb RUST_BACKTRACE=1"
+        echo "export VIGIL_VM=1 VIGIL_VM_FEEDER=$feeder VIGIL_VM_FEEDS=$feeds VIGIL_VM_OUT=$out"
+        echo "export VIGIL_BIN=$bindir/vigil VIGIL_VM_KNOWN=$known VIGIL_VM_ROOT=$root"
+        echo "cd $root"
+        printf '%q ' "$@"
+        echo
+    } >"$out/cmd"
+    say "booting $kver under qemu (${accel%% -cpu*}, $name), $cpus CPUs, timeout ${timeout_s}s"
+    # shellcheck disable=SC2086 # $accel is several words
+    timeout --foreground -k 5 "$timeout_s" qemu-system-x86_64 -nodefaults -no-reboot -M q35 $accel \
+        -smp "$cpus" -m "$mem" -display none -serial "file:$out/console.log" \
+        -kernel "$vmlinux" -initrd "$initrd" \
+        -append "console=ttyS0 quiet mitigations=off cryptomgr.notests panic=-1 vigil_out=$out $append" \
+        -fsdev local,id=hostroot,path=/,security_model=none,readonly=on,multidevs=remap \
+        -device virtio-9p-pci,fsdev=hostroot,mount_tag=hostroot \
+        -fsdev local,id=out,path="$out",security_model=none \
+        -device virtio-9p-pci,fsdev=out,mount_tag=out &
+    local qemu=$!
+    tail -n +1 -f --pid=$qemu "$out/guest.log" &
+    local qrc=0
+    wait $qemu || qrc=$?
+    sleep 0.3
+    if [ $qrc = 124 ] || [ $qrc = 137 ]; then
+        tail -n 40 "$out/console.log" >&2 || true
+        die "the VM ($name) did not finish within ${timeout_s}s (VIGIL_VM_TIMEOUT)"
+    fi
+    if [ ! -s "$out/rc" ]; then
+        tail -n 60 "$out/console.log" >&2 || true
+        die "the VM ($name) stopped before the checks finished (qemu status $qrc; guest console above)"
+    fi
+}
+
+# The systemd check needs systemd as PID 1: a boot of its own (see init.sh).
+systemd_check=service_runs_under_systemd
 if [ "$capture_testdata" = 1 ]; then
+    # shellcheck disable=SC2016 # expanded in the guest
+    boot capture "" sh -c 'mkdir -p "$VIGIL_VM_OUT/testdata" &&
+        { "$VIGIL_VM_FEEDER" /dev/video9 MJPG 320 240 30 "$VIGIL_VM_FEEDS/testsrc-320x240.mjpg" \
+            >/dev/null & sleep 1; exec sh "$VIGIL_VM_ROOT/tests/v4l2-vm/guest/capture-testdata.sh" \
+            "$VIGIL_VM_OUT/testdata" /dev/video9; }'
+    [ "$(cat "$out/rc")" = 0 ] || die "capturing testdata failed (log above)"
     cp "$out"/testdata/* "$root/testdata/v4l2/"
     say "saved new driver buffers in testdata/v4l2/; regenerate the goldens with"
     say "  VIGIL_REGEN_GOLDEN=1 cargo test --test convert_testdata"
     exit 0
 fi
-say "all V4L2 checks passed in ${elapsed}s"
+if [ $# = 0 ] || [ "$*" != "$systemd_check" ]; then
+    boot checks "" "$checks" --ignored --test-threads=1 --nocapture --skip "$systemd_check" "$@"
+    rc=$(cat "$out/rc")
+    [ "$rc" = 0 ] || die "V4L2 checks failed in the VM (status $rc; log above), after $(($(date +%s) - start))s"
+fi
+if [ $# = 0 ] || [ "$*" = "$systemd_check" ]; then
+    boot systemd "vigil_init=systemd systemd.show_status=0" \
+        "$checks" --ignored --test-threads=1 --nocapture --exact "$systemd_check"
+    rc=$(cat "$out/rc")
+    [ "$rc" = 0 ] || die "the systemd check failed in the VM (status $rc; log above), after $(($(date +%s) - start))s"
+fi
+say "all V4L2 checks passed in $(($(date +%s) - start))s"

@@ -55,7 +55,7 @@ impl Vigil {
             .args(args)
             .env("RUST_LOG", "warn")
             .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
+            .stderr(std::fs::File::create(dir.path().join("vigil.log")).unwrap())
             .spawn()
             .expect("start vigil");
         let mut line = String::new();
@@ -72,6 +72,27 @@ impl Vigil {
             child,
             base: format!("http://{addr}"),
             _dir: dir,
+        }
+    }
+
+    /// What the daemon has logged so far (warnings and errors).
+    fn log_text(&self) -> String {
+        std::fs::read_to_string(self._dir.path().join("vigil.log")).unwrap_or_default()
+    }
+
+    /// Waits until the log holds every one of `needles`.
+    fn wait_log(&self, needles: &[&str], timeout: Duration) {
+        let until = Instant::now() + timeout;
+        loop {
+            let log = self.log_text();
+            if needles.iter().all(|n| log.contains(n)) {
+                return;
+            }
+            assert!(
+                Instant::now() < until,
+                "no log line with {needles:?}; log:\n{log}"
+            );
+            std::thread::sleep(Duration::from_millis(50));
         }
     }
 
@@ -700,7 +721,14 @@ fn sighup_applies_core_changes_live_and_refuses_a_bad_file() {
     )
     .unwrap();
     v.signal("-HUP");
-    std::thread::sleep(Duration::from_millis(500));
+    v.wait_log(
+        &[
+            "config not reloaded",
+            "core.difference.threshold",
+            "a number of grey levels, or \"auto\"",
+        ],
+        Duration::from_secs(5),
+    );
     assert!(v.status()["threshold"].as_f64() < Some(30.0));
     // A fixed threshold applies to the next frames, without a restart.
     let good = original.replace(
@@ -713,6 +741,15 @@ fn sighup_applies_core_changes_live_and_refuses_a_bad_file() {
         s["threshold"].as_f64() == Some(42.0)
     });
     assert_eq!(v.status()["source"]["state"], "streaming");
+    // What cannot change live is named, and kept.
+    v.wait_log(
+        &["needs a restart", "key=api.jpeg_quality"],
+        Duration::from_secs(5),
+    );
+    assert!(
+        !v.log_text().contains("key=core.difference.threshold"),
+        "a live change is not called one that needs a restart"
+    );
 }
 
 /// `vigil run --mot` writes, for each frame it processed, the rows `vigil replay --mot`

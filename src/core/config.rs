@@ -30,7 +30,7 @@ pub enum Auto {
 
 /// The differencing threshold T: a fixed number of grey levels, or `"auto"`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
+#[serde(untagged, expecting = "a number of grey levels, or \"auto\"")]
 pub enum Threshold {
     Fixed(f32),
     Auto(Auto),

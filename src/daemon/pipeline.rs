@@ -281,4 +281,65 @@ mod tests {
         assert_eq!(percentile(&[7], 0.99), 7.0);
         assert_eq!(percentile(&[], 0.5), 0.0);
     }
+    use crate::config::Config;
+    use crate::frame::Frame;
+
+    const W: usize = 64;
+    const H: usize = 48;
+
+    /// A still scene: grey, with a bright 12x12 square at column `x`.
+    fn scene(x: usize, seq: u64) -> Frame {
+        let mut px = vec![90u8; W * H];
+        for row in px.chunks_exact_mut(W).skip(18).take(12) {
+            row[x..x + 12].fill(200);
+        }
+        Frame::from_vec(W, H, px, seq).unwrap()
+    }
+
+    /// Runs a pipeline over `frames` (with their session numbers) and returns the motion
+    /// pixels of the last frame it processed.
+    fn last_motion(frames: Vec<(Frame, u64)>) -> u32 {
+        let shared = Arc::new(Shared::new(&Config::default(), "test".into()));
+        let (frames_tx, frames_rx) = crossbeam_channel::bounded(64);
+        let (_status_tx, status_rx) = crossbeam_channel::bounded(1);
+        let (_control_tx, control_rx) = crossbeam_channel::bounded(1);
+        let stop = Arc::new(AtomicBool::new(true));
+        let inputs = Inputs {
+            frames: frames_rx,
+            status: status_rx,
+            control: control_rx,
+        };
+        let n = frames.len() as u64;
+        for (frame, session) in frames {
+            frames_tx.send(CapturedFrame { frame, session }).unwrap();
+        }
+        // With the frame sender gone and `stop` set, run() returns once all are processed.
+        drop(frames_tx);
+        drop(_status_tx);
+        Pipeline::new(
+            Core::default(),
+            inputs,
+            Arc::clone(&shared),
+            None,
+            stop,
+            None,
+        )
+        .run();
+        assert_eq!(Counters::get(&shared.counters.processed), n);
+        shared.latest.load().stats.motion_pixels
+    }
+
+    #[test]
+    fn a_new_session_is_not_differenced_against_the_last_one() {
+        // The square jumps from x = 8 to x = 40 between two frames: within one session that
+        // is motion; across a reopened camera it is a new picture and must make none.
+        let before = (0..20).map(|seq| (scene(8, seq), 1));
+        let same_session: Vec<_> = before.clone().chain([(scene(40, 20), 1)]).collect();
+        let new_session: Vec<_> = before.chain([(scene(40, 20), 2)]).collect();
+        assert!(
+            last_motion(same_session) > 100,
+            "the jump is motion in one session"
+        );
+        assert_eq!(last_motion(new_session), 0, "no motion across a reopen");
+    }
 }

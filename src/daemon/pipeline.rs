@@ -272,6 +272,8 @@ pub fn latest_time(latest: &Latest) -> Option<SystemTime> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Config;
+    use crate::frame::Frame;
 
     #[test]
     fn percentile_is_nearest_rank() {
@@ -281,9 +283,6 @@ mod tests {
         assert_eq!(percentile(&[7], 0.99), 7.0);
         assert_eq!(percentile(&[], 0.5), 0.0);
     }
-    use crate::config::Config;
-    use crate::frame::Frame;
-
     const W: usize = 64;
     const H: usize = 48;
 

@@ -144,25 +144,40 @@ impl Template {
     /// The best-scoring top-left within `radius` samples of `(left, top)`: a coarse search
     /// at half the sample step, then a 1-pixel refinement.
     ///
-    /// Scores [`LANES`] neighbouring positions of a search row at once, each lane summing
-    /// its samples in the reference's order, so the result is bit for bit that of
+    /// Scores up to [`MAX_LANES`] neighbouring positions of a search row at once, each lane
+    /// summing its samples in the reference's order, so the result is bit for bit that of
     /// [`Template::search_reference`] (no floating-point reassociation).
     pub fn search(&self, p: Planes, left: i32, top: i32, radius: u32) -> (f32, i32, i32) {
-        let Some(samples) = Samples::of(self) else {
+        self.search_with(p, left, top, radius, simd::best())
+    }
+
+    /// [`Template::search`] with the lane kernel chosen by the caller (tests run both).
+    fn search_with(
+        &self,
+        p: Planes,
+        left: i32,
+        top: i32,
+        radius: u32,
+        level: simd::Level,
+    ) -> (f32, i32, i32) {
+        let coarse = (self.step as i32 / 2).max(1);
+        let Some(samples) = Samples::of(self, coarse as usize) else {
             return self.search_reference(p, left, top, radius);
         };
-        let coarse = (self.step as i32 / 2).max(1);
         let reach = radius as i32 * self.step as i32;
+        let row = &mut [0u8; MAX_ROW_BYTES];
         let mut best = (f32::NEG_INFINITY, left, top);
         let mut dy = -reach;
         while dy <= reach {
             let mut dx = -reach;
             while dx <= reach {
-                let lanes = (((reach - dx) / coarse + 1) as usize).min(LANES);
-                let scores = self.score_lanes(&samples, p, left + dx, top + dy, coarse, lanes);
+                let lanes = (((reach - dx) / coarse + 1) as usize).min(MAX_LANES);
+                let (x, y) = (left + dx, top + dy);
+                let job = (&samples, x, y, coarse, lanes);
+                let scores = self.score_lanes(p, job, row, level);
                 for (k, &s) in scores[..lanes].iter().enumerate() {
                     if s > best.0 {
-                        best = (s, left + dx + k as i32 * coarse, top + dy);
+                        best = (s, x + k as i32 * coarse, y);
                     }
                 }
                 dx += coarse * lanes as i32;
@@ -170,15 +185,15 @@ impl Template {
             dy += coarse;
         }
         if coarse > 1 {
+            // The eight neighbours, a row of three positions at a time (the centre, already
+            // scored, is skipped), in the reference's order.
             let (_, bx, by) = best;
             for dy in -1..=1 {
-                for dx in -1..=1 {
-                    if dx == 0 && dy == 0 {
-                        continue;
-                    }
-                    let s = self.score_lanes(&samples, p, bx + dx, by + dy, 1, 1)[0];
-                    if s > best.0 {
-                        best = (s, bx + dx, by + dy);
+                let job = (&samples, bx - 1, by + dy, 1, 3);
+                let scores = self.score_lanes(p, job, row, level);
+                for (k, dx) in (-1..=1).enumerate() {
+                    if (dx != 0 || dy != 0) && scores[k] > best.0 {
+                        best = (scores[k], bx + dx, by + dy);
                     }
                 }
             }
@@ -223,67 +238,44 @@ impl Template {
     /// Scores of the `lanes` positions `(left + k * stride, top)`. When every lane's patch
     /// is inside the image columns, the lanes share the template-only sums and run in
     /// step (independent sums: no add waits on the one before); otherwise each lane is
-    /// scored by the reference.
+    /// scored by the reference. `row` is scratch for one image row's pixels.
     fn score_lanes(
         &self,
-        samples: &Samples,
         p: Planes,
-        left: i32,
-        top: i32,
-        stride: i32,
-        lanes: usize,
-    ) -> [f32; LANES] {
-        let mut out = [0f32; LANES];
+        (samples, left, top, stride, lanes): (&Samples, i32, i32, i32, usize),
+        row: &mut Row,
+        level: simd::Level,
+    ) -> [f32; MAX_LANES] {
+        let mut out = [0f32; MAX_LANES];
         let last = left + (lanes as i32 - 1) * stride;
         let right = last + ((self.cols - 1) * self.step) as i32;
-        if left < 0 || right >= p.width as i32 {
+        let layout = if stride == 1 {
+            &samples.fine
+        } else {
+            &samples.coarse
+        };
+        if left < 0 || right >= p.width as i32 || layout.len * layout.stride > MAX_ROW_BYTES {
             for (k, o) in out[..lanes].iter_mut().enumerate() {
                 *o = self.score(p, left + k as i32 * stride, top);
             }
             return out;
         }
-        // Spare lanes repeat the last position (always in the image).
-        let base: [usize; LANES] =
-            std::array::from_fn(|k| (left + k.min(lanes - 1) as i32 * stride) as usize);
-        // Neighbouring positions read one run of pixels (spare lanes score positions
-        // that are ignored, so they need only be inside the image row).
-        let contiguous = stride == 1 && right + ((LANES - lanes) as i32) < p.width as i32;
-        let (mut sw, mut st, mut stt) = (0f32, 0f32, 0f32);
-        let (mut si, mut sii, mut sti) = ([0f32; LANES], [0f32; LANES], [0f32; LANES]);
-        for j in 0..self.rows as usize {
-            let y = top + (j as u32 * self.step) as i32;
-            if y < 0 || y >= p.height as i32 {
-                continue;
-            }
-            let row = &p.image[y as usize * p.width..][..p.width];
-            for s in samples.row(j) {
-                sw += s.w;
-                st += s.wt;
-                stt += s.wtt;
-                let v: [f32; LANES] = if contiguous {
-                    let px = &row[base[0] + s.x..][..LANES];
-                    std::array::from_fn(|k| f32::from(px[k]))
-                } else {
-                    std::array::from_fn(|k| f32::from(row[base[k] + s.x]))
-                };
-                for k in 0..LANES {
-                    let wv = s.w * v[k];
-                    si[k] += wv;
-                    sii[k] += wv * v[k];
-                    sti[k] += s.wt * v[k];
-                }
-            }
-        }
-        for (k, o) in out[..lanes].iter_mut().enumerate() {
-            *o = Sums {
-                sw,
-                st,
-                si: si[k],
-                stt,
-                sii: sii[k],
-                sti: sti[k],
-            }
-            .ncc();
+        let job = LaneJob {
+            samples,
+            layout,
+            p,
+            left: left as usize,
+            top,
+            step: self.step as i32,
+            rows: self.rows as usize,
+        };
+        // Lanes come in vectors of 4 (SSE2); the spare lanes of the last vector score
+        // positions that are ignored (their pixels past the row end read as 0).
+        match lanes.div_ceil(4) {
+            1 => job.run::<4>(level, row, &mut out),
+            2 => job.run::<8>(level, row, &mut out),
+            3 => job.run::<12>(level, row, &mut out),
+            _ => job.run::<16>(level, row, &mut out),
         }
         out
     }
@@ -310,12 +302,17 @@ impl Template {
     }
 }
 
-/// Positions [`Template::search`] scores at once.
-const LANES: usize = 8;
+/// Most positions of a search row [`Template::search`] scores at once.
+const MAX_LANES: usize = 16;
 /// Most samples [`Samples`] holds (on the stack); bigger templates use the reference.
 const MAX_SAMPLES: usize = 1024;
 /// Most template rows [`Samples`] holds.
 const MAX_ROWS: usize = 128;
+/// Most pixels of one image row a lane job gathers (on the stack); wider templates use
+/// the reference.
+const MAX_ROW_BYTES: usize = 4096;
+/// One image row's pixels as a lane job gathers them.
+type Row = [u8; MAX_ROW_BYTES];
 
 /// The weighted sums of one NCC.
 #[derive(Default)]
@@ -351,10 +348,67 @@ impl Sums {
 #[derive(Clone, Copy, Default)]
 struct Sample {
     /// Column offset in the image from the patch's left edge.
-    x: usize,
+    x: u32,
+    /// Where its lanes' pixels start in a row gathered with the coarse stride.
+    coarse_at: u32,
     w: f32,
     wt: f32,
     wtt: f32,
+}
+
+/// How one image row's pixels are gathered for lanes `stride` pixels apart: `stride`
+/// phases of `len` pixels each, phase `q` holding pixels `q, q + stride, q + 2 stride...`
+/// from the patch's left edge, so a sample's lanes read `MAX_LANES` consecutive bytes.
+#[derive(Clone, Copy)]
+struct Layout {
+    stride: usize,
+    len: usize,
+    /// Bit `q` set when some sample reads phase `q` (at most 64 phases; more uses the
+    /// reference).
+    phases: u64,
+}
+
+impl Layout {
+    fn new(stride: usize, cols: u32, step: u32, samples: &[Sample]) -> Self {
+        let span = (cols as usize - 1) * step as usize + stride * (MAX_LANES - 1);
+        let mut phases = 0u64;
+        for s in samples {
+            phases |= 1 << (s.x as usize % stride).min(63);
+        }
+        Layout {
+            stride,
+            len: span / stride + 1,
+            phases,
+        }
+    }
+
+    /// Where a sample at column offset `x` starts in the gathered row.
+    fn at(&self, x: usize) -> usize {
+        (x % self.stride) * self.len + x / self.stride
+    }
+
+    /// Gathers the phases in use of `row` from `left` into `out` (pixels past the row end
+    /// read as 0: only spare lanes reach them).
+    fn gather(&self, row: &[u8], left: usize, out: &mut Row) {
+        let row = &row[left..];
+        if self.stride == 1 {
+            let n = self.len.min(row.len());
+            out[..n].copy_from_slice(&row[..n]);
+            out[n..self.len].fill(0);
+            return;
+        }
+        for q in 0..self.stride {
+            if self.phases & (1 << q.min(63)) == 0 {
+                continue;
+            }
+            let dst = &mut out[q * self.len..][..self.len];
+            let src = row.get(q..).unwrap_or(&[]);
+            let mut pixels = src.iter().step_by(self.stride);
+            for d in dst.iter_mut() {
+                *d = pixels.next().copied().unwrap_or(0);
+            }
+        }
+    }
 }
 
 /// The weighted samples of a template, row by row.
@@ -362,16 +416,22 @@ struct Samples {
     list: [Sample; MAX_SAMPLES],
     /// Samples of row `j` are `list[row_start[j]..row_start[j + 1]]`.
     row_start: [u16; MAX_ROWS + 1],
+    /// Gathering for the coarse search and for the 1-pixel refinement.
+    coarse: Layout,
+    fine: Layout,
 }
 
 impl Samples {
-    fn of(t: &Template) -> Option<Self> {
-        if (t.cols * t.rows) as usize > MAX_SAMPLES || t.rows as usize > MAX_ROWS {
+    fn of(t: &Template, coarse: usize) -> Option<Self> {
+        if (t.cols * t.rows) as usize > MAX_SAMPLES || t.rows as usize > MAX_ROWS || coarse > 64
+        {
             return None;
         }
         let mut s = Samples {
             list: [Sample::default(); MAX_SAMPLES],
             row_start: [0; MAX_ROWS + 1],
+            coarse: Layout::new(1, 1, 1, &[]),
+            fine: Layout::new(1, 1, 1, &[]),
         };
         let mut n = 0;
         let cols = t.cols as usize;
@@ -382,7 +442,8 @@ impl Samples {
                 if w >= MIN_WEIGHT {
                     let wt = w * v;
                     s.list[n] = Sample {
-                        x: i * t.step as usize,
+                        x: (i * t.step as usize) as u32,
+                        coarse_at: 0,
                         w,
                         wt,
                         wtt: wt * v,
@@ -392,11 +453,118 @@ impl Samples {
             }
             s.row_start[j + 1] = n as u16;
         }
+        s.coarse = Layout::new(coarse, t.cols, t.step, &s.list[..n]);
+        s.fine = Layout::new(1, t.cols, t.step, &s.list[..n]);
+        for sample in &mut s.list[..n] {
+            sample.coarse_at = s.coarse.at(sample.x as usize) as u32;
+        }
         Some(s)
     }
 
     fn row(&self, j: usize) -> &[Sample] {
         &self.list[usize::from(self.row_start[j])..usize::from(self.row_start[j + 1])]
+    }
+}
+
+/// One call's worth of lane scoring: `N` positions `layout.stride` apart from
+/// `(left, top)`, every patch inside the image columns.
+struct LaneJob<'a> {
+    samples: &'a Samples,
+    layout: &'a Layout,
+    p: Planes<'a>,
+    left: usize,
+    top: i32,
+    step: i32,
+    rows: usize,
+}
+
+impl LaneJob<'_> {
+    fn run<const N: usize>(&self, level: simd::Level, row: &mut Row, out: &mut [f32; MAX_LANES]) {
+        match level {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Level::Avx2` is only chosen when the CPU reports AVX2.
+            simd::Level::Avx2 => unsafe { self.run_avx2::<N>(row, out) },
+            simd::Level::Base => self.lanes::<N>(row, out),
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn run_avx2<const N: usize>(&self, row: &mut Row, out: &mut [f32; MAX_LANES]) {
+        self.lanes::<N>(row, out);
+    }
+
+    /// The sums of every lane, each in the reference's sample order. Multiplies and adds
+    /// stay separate (Rust never fuses them), so every lane is bit for bit the reference.
+    #[inline(always)]
+    fn lanes<const N: usize>(&self, gathered: &mut Row, out: &mut [f32; MAX_LANES]) {
+        let p = self.p;
+        let fine = self.layout.stride == 1;
+        let (mut sw, mut st, mut stt) = (0f32, 0f32, 0f32);
+        let (mut si, mut sii, mut sti) = ([0f32; N], [0f32; N], [0f32; N]);
+        for j in 0..self.rows {
+            let y = self.top + j as i32 * self.step;
+            if y < 0 || y >= p.height as i32 {
+                continue;
+            }
+            let row = &p.image[y as usize * p.width..][..p.width];
+            self.layout.gather(row, self.left, gathered);
+            for s in self.samples.row(j) {
+                sw += s.w;
+                st += s.wt;
+                stt += s.wtt;
+                let at = if fine { s.x } else { s.coarse_at } as usize;
+                let px = &gathered[at..][..N];
+                for k in 0..N {
+                    let v = f32::from(px[k]);
+                    let wv = s.w * v;
+                    si[k] += wv;
+                    sii[k] += wv * v;
+                    sti[k] += s.wt * v;
+                }
+            }
+        }
+        for k in 0..N {
+            out[k] = Sums {
+                sw,
+                st,
+                si: si[k],
+                stt,
+                sii: sii[k],
+                sti: sti[k],
+            }
+            .ncc();
+        }
+    }
+}
+
+/// The widest vector instructions the CPU has, found at run time (the release binary is
+/// built for any x86-64, where only SSE2 is certain).
+mod simd {
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum Level {
+        /// Whatever the build targets (SSE2 on x86-64).
+        Base,
+        #[cfg(target_arch = "x86_64")]
+        Avx2,
+    }
+
+    pub fn best() -> Level {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Level::Avx2;
+        }
+        Level::Base
+    }
+
+    /// Every level this CPU can run (for tests comparing them).
+    #[cfg(test)]
+    pub fn all() -> Vec<Level> {
+        let mut v = vec![Level::Base];
+        if best() != Level::Base {
+            v.push(best());
+        }
+        v
     }
 }
 
@@ -540,10 +708,12 @@ mod tests {
             let mut t = Template::default();
             t.train(p, left, top, bw, bh, max_side, Crop { dx: shift, dy: 0 });
             t.update(p, left + shift, top - shift, alpha, Crop { dx: 0, dy: shift });
-            let fast = t.search(p, left + shift, top, radius);
             let reference = t.search_reference(p, left + shift, top, radius);
-            proptest::prop_assert_eq!(fast.0.to_bits(), reference.0.to_bits());
-            proptest::prop_assert_eq!((fast.1, fast.2), (reference.1, reference.2));
+            for level in simd::all() {
+                let fast = t.search_with(p, left + shift, top, radius, level);
+                proptest::prop_assert_eq!(fast.0.to_bits(), reference.0.to_bits(), "{:?}", level);
+                proptest::prop_assert_eq!((fast.1, fast.2), (reference.1, reference.2));
+            }
         }
     }
 }

@@ -7,7 +7,10 @@
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use vigil::core::{ClassifierModel, Core, CoreConfig, StageTimes, Stopwatch};
+use vigil::core::template::Planes;
+use vigil::core::{
+    ClassifierModel, Core, CoreConfig, StageTimes, Stopwatch, TargetClass, difference, morph,
+};
 use vigil::frame::Frame;
 
 #[path = "../tests/core_shapes/mod.rs"]
@@ -134,5 +137,94 @@ fn bench_core(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench_core);
+/// Each fast kernel beside its reference, in the same run (the machine is shared, so
+/// ratios are only meaningful side by side), on the scene's real images: frames, the
+/// background, the motion image of a warm vigil core, and templates trained on a person
+/// and a car of the scene.
+fn bench_kernels(c: &mut Criterion) {
+    for &(w, h) in &[(640, 480), (1920, 1080)] {
+        let size = format!("{w}x{h}");
+        let frames = scene(w, h);
+        let core = warm_core(&CoreConfig::default(), &frames);
+        let motion = core.motion_image().to_vec();
+        let n = w * h;
+        let (f0, f1, f2) = (frames[2].data(), frames[1].data(), frames[0].data());
+        let mut bg = vec![0u16; n];
+        difference::init_background(frames[5].data(), &mut bg);
+        let mut group = c.benchmark_group(format!("kernel-{size}"));
+        group.sample_size(20);
+        let mut rows = vec![0u16; n];
+        let mut out = vec![0u8; n];
+        group.bench_function("box_smooth/reference", |b| {
+            b.iter(|| difference::box_smooth_reference(f0, &mut out, w, &mut rows))
+        });
+        group.bench_function("box_smooth/fast", |b| {
+            b.iter(|| difference::box_smooth_rows(f0, &mut out, w, &mut rows))
+        });
+        let step = difference::BackgroundStep {
+            level: 6,
+            fg_level: 8 * 256,
+            offset: 0,
+            rate: 41,
+        };
+        let (mut m, mut mv) = (vec![0u8; n], vec![0u8; n]);
+        group.bench_function("three_frame/reference", |b| {
+            b.iter(|| {
+                difference::three_frame_foreground_reference(f0, f1, f2, &bg, &mut m, &mut mv, step)
+            })
+        });
+        group.bench_function("three_frame/fast", |b| {
+            b.iter(|| difference::three_frame_foreground(f0, f1, f2, &bg, &mut m, &mut mv, step))
+        });
+        let (frozen, protect) = (vec![0u8; n], vec![0u8; n]);
+        let mut bg2 = bg.clone();
+        group.bench_function("learn_background/reference", |b| {
+            b.iter(|| {
+                difference::learn_background_reference(
+                    f0, &mv, &frozen, &protect, &mut bg2, 41, 2048,
+                )
+            })
+        });
+        group.bench_function("learn_background/fast", |b| {
+            b.iter(|| difference::learn_background(f0, &mv, &frozen, &protect, &mut bg2, 41, 2048))
+        });
+        let mut scratch = vec![0u8; n];
+        let mut img = motion.clone();
+        group.bench_function("clean_up/reference", |b| {
+            b.iter(|| {
+                img.copy_from_slice(&motion);
+                morph::clean_up_reference(&mut img, &mut scratch, w, 0, 2)
+            })
+        });
+        group.bench_function("clean_up/fast", |b| {
+            b.iter(|| {
+                img.copy_from_slice(&motion);
+                morph::clean_up(&mut img, &mut scratch, w, 0, 2)
+            })
+        });
+        let planes = Planes {
+            image: frames[0].data(),
+            motion: &motion,
+            width: w,
+            height: h,
+        };
+        for class in [TargetClass::Human, TargetClass::Vehicle] {
+            let Some(t) = core.tracks().iter().find(|t| t.class == class) else {
+                continue;
+            };
+            let class = format!("{class:?}").to_lowercase();
+            let tpl = &t.template;
+            let (l, tp) = (t.tpl_left + 1, t.tpl_top - 1);
+            group.bench_function(format!("search-{class}/reference"), |b| {
+                b.iter(|| tpl.search_reference(planes, l, tp, 2))
+            });
+            group.bench_function(format!("search-{class}/fast"), |b| {
+                b.iter(|| tpl.search(planes, l, tp, 2))
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, bench_core, bench_kernels);
 criterion_main!(benches);

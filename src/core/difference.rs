@@ -3,7 +3,10 @@
 //!
 //! Images are packed 8-bit planes of `width * height` pixels; motion images hold 0 or 1.
 //! The per-pixel loops are written so the compiler vectorises them (no branches, no
-//! indexing that defeats bounds-check elimination).
+//! indexing that defeats bounds-check elimination); the hottest are built for AVX2 too
+//! and chosen at run time, each beside its scalar reference.
+
+use super::simd;
 
 /// Histogram of |I(n) - I(n-1)| over every `row_step`-th row.
 pub fn diff_histogram(
@@ -153,7 +156,9 @@ pub struct BackgroundStep {
 /// when it differs from both of the two previous frames (three-frame differencing: only
 /// the object's current position, not where it has just been); the motion image is the
 /// background difference `|I - B - offset| >= T_b`, which recovers the whole object.
-pub fn three_frame_foreground(
+///
+/// The scalar reference of [`three_frame_foreground`].
+pub fn three_frame_foreground_reference(
     cur: &[u8],
     prev1: &[u8],
     prev2: &[u8],
@@ -190,7 +195,9 @@ pub const GHOST: u8 = 2;
 /// Second half: the background learns `B += rate (I - B)` at pixels that are not moving,
 /// not `frozen` (tracked targets) and not `PROTECT`ed; `GHOST` pixels learn at `ghost_rate`.
 /// Rates are * 4096.
-pub fn learn_background(
+///
+/// The scalar reference of [`learn_background`].
+pub fn learn_background_reference(
     cur: &[u8],
     moving: &[u8],
     frozen: &[u8],
@@ -208,6 +215,77 @@ pub fn learn_background(
         let r = if p == GHOST { ghost_rate } else { rate };
         let learn = i32::from((moving[i] == 0) & (frozen[i] == 0) & (p != PROTECT));
         bg[i] = (b + ((d * r) >> 12) * learn) as u16;
+    }
+}
+
+simd::avx2_or_reference! {
+    /// One frame of vigil's detector, first half (see
+    /// [`three_frame_foreground_reference`]), vectorised: row by row over zipped slices (no
+    /// bounds checks), AVX2 when the CPU has it. Bit for bit the reference (proptest).
+    pub fn three_frame_foreground = three_frame_foreground_kernel(
+        cur: &[u8],
+        prev1: &[u8],
+        prev2: &[u8],
+        bg: &[u16],
+        motion: &mut [u8],
+        moving: &mut [u8],
+        step: BackgroundStep,
+    )
+}
+
+#[inline(always)]
+fn three_frame_foreground_kernel(
+    cur: &[u8],
+    prev1: &[u8],
+    prev2: &[u8],
+    bg: &[u16],
+    motion: &mut [u8],
+    moving: &mut [u8],
+    step: BackgroundStep,
+) {
+    let (level, offset, fg) = (step.level, step.offset, step.fg_level);
+    let frames = cur.iter().zip(prev1).zip(prev2);
+    let outputs = motion.iter_mut().zip(moving.iter_mut()).zip(bg);
+    for (((&c, &p1), &p2), ((m, mv), &b)) in frames.zip(outputs) {
+        *mv = u8::from(c.abs_diff(p1) >= level) & u8::from(c.abs_diff(p2) >= level);
+        let d = (i32::from(c) << 8) - i32::from(b);
+        *m = u8::from((d - offset).abs() >= fg);
+    }
+}
+
+simd::avx2_or_reference! {
+    /// Second half (see [`learn_background_reference`]), vectorised: zipped slices, the
+    /// learn/no-learn choice a mask rather than a multiply, AVX2 when the CPU has it. Bit
+    /// for bit the reference (proptest).
+    pub fn learn_background = learn_background_kernel(
+        cur: &[u8],
+        moving: &[u8],
+        frozen: &[u8],
+        protect: &[u8],
+        bg: &mut [u16],
+        rate: i32,
+        ghost_rate: i32,
+    )
+}
+
+#[inline(always)]
+fn learn_background_kernel(
+    cur: &[u8],
+    moving: &[u8],
+    frozen: &[u8],
+    protect: &[u8],
+    bg: &mut [u16],
+    rate: i32,
+    ghost_rate: i32,
+) {
+    let masks = moving.iter().zip(frozen).zip(protect);
+    for ((b, &c), ((&mv, &fr), &p)) in bg.iter_mut().zip(cur).zip(masks) {
+        let old = i32::from(*b);
+        let d = (i32::from(c) << 8) - old;
+        let r = if p == GHOST { ghost_rate } else { rate };
+        let learn = (mv == 0) & (fr == 0) & (p != PROTECT);
+        let keep = -i32::from(learn);
+        *b = (old + (((d * r) >> 12) & keep)) as u16;
     }
 }
 
@@ -319,6 +397,38 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// The vectorised foreground and learning passes are their references, bit for
+        /// bit, at every offset, threshold and rate (lengths not a multiple of any vector).
+        #[test]
+        fn vectorised_passes_match_reference(
+            n in 1usize..300,
+            px in proptest::collection::vec(0u8..=255, 900),
+            bg in proptest::collection::vec(0u16..=u16::MAX, 300),
+            flags in proptest::collection::vec(0u8..3, 900),
+            level in 1u8..=255,
+            fg_level in 0i32..70000,
+            offset in -70000i32..70000,
+            rate in 1i32..=4096,
+            ghost_rate in 1i32..=4096,
+        ) {
+            let (cur, p1, p2) = (&px[..n], &px[300..300 + n], &px[600..600 + n]);
+            let step = BackgroundStep { level, fg_level, offset, rate };
+            let (mut m1, mut mv1, mut m2, mut mv2) = (vec![9; n], vec![9; n], vec![9; n], vec![9; n]);
+            three_frame_foreground(cur, p1, p2, &bg[..n], &mut m1, &mut mv1, step);
+            three_frame_foreground_reference(cur, p1, p2, &bg[..n], &mut m2, &mut mv2, step);
+            proptest::prop_assert_eq!(&m1, &m2);
+            proptest::prop_assert_eq!(&mv1, &mv2);
+            let moving: Vec<u8> = flags[..n].iter().map(|&f| u8::from(f == 1)).collect();
+            let frozen: Vec<u8> = flags[300..300 + n].iter().map(|&f| u8::from(f == 2)).collect();
+            let protect = &flags[600..600 + n];
+            let (mut b1, mut b2) = (bg[..n].to_vec(), bg[..n].to_vec());
+            learn_background(cur, &moving, &frozen, protect, &mut b1, rate, ghost_rate);
+            learn_background_reference(cur, &moving, &frozen, protect, &mut b2, rate, ghost_rate);
+            proptest::prop_assert_eq!(b1, b2);
+        }
+    }
+
     #[test]
     fn offset_is_the_median_difference() {
         let cur = [110u8, 112, 109, 250, 111];
@@ -333,17 +443,33 @@ mod tests {
 /// border rows are copied and the border columns averaged along the column only.
 /// `rows` is scratch.
 pub fn box_smooth(src: &[u8], dst: &mut [u8], width: usize, rows: &mut Vec<u16>) {
+    // Every element of `rows` is written before it is read: it is only sized here.
+    if rows.len() != src.len() {
+        rows.clear();
+        rows.resize(src.len(), 0);
+    }
+    box_smooth_rows(src, dst, width, rows);
+}
+
+simd::avx2_or_reference! {
+    /// [`box_smooth`] once `rows` has the image's size: AVX2 when the CPU has it (16-bit
+    /// lanes), the same source otherwise.
+    pub fn box_smooth_rows = box_smooth_kernel(src: &[u8], dst: &mut [u8], width: usize, rows: &mut [u16])
+}
+
+/// [`box_smooth_rows`] in the plain build only: its reference (and the bench's baseline).
+pub fn box_smooth_reference(src: &[u8], dst: &mut [u8], width: usize, rows: &mut [u16]) {
+    box_smooth_kernel(src, dst, width, rows);
+}
+
+#[inline(always)]
+fn box_smooth_kernel(src: &[u8], dst: &mut [u8], width: usize, rows: &mut [u16]) {
     let height = src.len() / width;
     if width < 3 || height < 3 {
         dst.copy_from_slice(src);
         return;
     }
     // Horizontal 3-sums of every row, into `rows` (height * width).
-    // Every element is written below: no need to clear it each frame.
-    if rows.len() != width * height {
-        rows.clear();
-        rows.resize(width * height, 0);
-    }
     for (s, r) in src.chunks_exact(width).zip(rows.chunks_exact_mut(width)) {
         r[0] = 3 * u16::from(s[0]);
         r[width - 1] = 3 * u16::from(s[width - 1]);
@@ -392,11 +518,14 @@ mod smooth_tests {
 
     proptest::proptest! {
         #[test]
-        fn matches_naive_mean(w in 3usize..10, h in 3usize..10, px in proptest::collection::vec(0u8..=255, 100)) {
+        fn matches_naive_mean(w in 3usize..40, h in 3usize..10, px in proptest::collection::vec(0u8..=255, 400)) {
             let src = &px[..w * h];
             let mut dst = vec![0u8; w * h];
             let mut rows = Vec::new();
             box_smooth(src, &mut dst, w, &mut rows);
+            let mut plain = vec![0u8; w * h];
+            box_smooth_reference(src, &mut plain, w, &mut rows);
+            proptest::prop_assert_eq!(&plain, &dst);
             for y in 1..h - 1 {
                 for x in 1..w - 1 {
                     let mut s = 0u32;

@@ -16,6 +16,7 @@ pub mod difference;
 pub mod mask;
 pub mod morph;
 pub mod regions;
+mod simd;
 pub mod template;
 pub mod track;
 pub mod train;

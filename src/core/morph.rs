@@ -1,6 +1,10 @@
 //! Morphological clean-up of the motion image (§2): 3x3 erosion and dilation, done as a
 //! horizontal then a vertical 3-tap pass (the 3x3 square is separable). Images hold 0 or 1;
 //! pixels outside the image take the value of the nearest edge pixel.
+//!
+//! [`clean_up`] packs the image 64 pixels to a word and works on the words (a 3-tap pass
+//! is two shifts and two ands or ors); the byte-wise [`erode`] and [`dilate`] are the
+//! reference it is tested against ([`clean_up_reference`]).
 
 fn horizontal<const MAX: bool>(src: &[u8], dst: &mut [u8], width: usize) {
     for (s, d) in src.chunks_exact(width).zip(dst.chunks_exact_mut(width)) {
@@ -47,8 +51,14 @@ pub fn dilate(img: &mut [u8], scratch: &mut [u8], width: usize) {
     vertical::<true>(scratch, img, width);
 }
 
-/// `open` openings then `close` closings.
-pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, close: u32) {
+/// `open` openings then `close` closings, byte by byte: the reference of [`clean_up`].
+pub fn clean_up_reference(
+    img: &mut [u8],
+    scratch: &mut [u8],
+    width: usize,
+    open: u32,
+    close: u32,
+) {
     for _ in 0..open {
         erode(img, scratch, width);
         dilate(img, scratch, width);
@@ -56,6 +66,155 @@ pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, clo
     for _ in 0..close {
         dilate(img, scratch, width);
         erode(img, scratch, width);
+    }
+}
+
+/// `open` openings then `close` closings, on the image packed 64 pixels to a word (kept in
+/// `scratch`, which must hold two packed copies; narrower images than that take the
+/// reference). The result is [`clean_up_reference`]'s.
+pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, close: u32) {
+    if open + close == 0 || width == 0 {
+        return;
+    }
+    let height = img.len() / width;
+    let bytes = height * width.div_ceil(64) * 8;
+    if scratch.len() < 2 * bytes {
+        clean_up_reference(img, scratch, width, open, close);
+        return;
+    }
+    let (packed, rest) = scratch.split_at_mut(bytes);
+    let spare = &mut rest[..bytes];
+    pack(img, width, packed);
+    for _ in 0..open {
+        packed_pass::<false>(packed, spare, width);
+        packed_pass::<true>(packed, spare, width);
+    }
+    for _ in 0..close {
+        packed_pass::<true>(packed, spare, width);
+        packed_pass::<false>(packed, spare, width);
+    }
+    unpack(packed, width, img);
+}
+
+/// Word `i` of a packed image stored as bytes (little-endian, bit `b` = pixel `64 i + b`).
+fn word(buf: &[u8], i: usize) -> u64 {
+    u64::from_le_bytes(buf[8 * i..8 * i + 8].try_into().unwrap_or([0; 8]))
+}
+
+fn set_word(buf: &mut [u8], i: usize, v: u64) {
+    buf[8 * i..8 * i + 8].copy_from_slice(&v.to_le_bytes());
+}
+
+/// Gathers bit 0 of each of 8 bytes (little-endian) into one byte: each byte's bit lands
+/// in the top byte of the product, at its own place, with no carries between them.
+const GATHER: u64 = 0x0102_0408_1020_4080;
+
+/// Packs a 0/1 image, each row to whole words, the bits past the row's end clear.
+fn pack(img: &[u8], width: usize, packed: &mut [u8]) {
+    let words = width.div_ceil(64);
+    for (row, out) in img.chunks_exact(width).zip(packed.chunks_exact_mut(words * 8)) {
+        let eights = row.chunks_exact(8);
+        let tail = eights.remainder();
+        let mut n = 0;
+        for (o, c) in out.iter_mut().zip(eights) {
+            let v = u64::from_le_bytes(c.try_into().unwrap_or([0; 8])) & 0x0101_0101_0101_0101;
+            *o = (v.wrapping_mul(GATHER) >> 56) as u8;
+            n += 1;
+        }
+        if n < out.len() {
+            out[n] = tail.iter().enumerate().fold(0, |b, (i, &p)| b | (p & 1) << i);
+            out[n + 1..].fill(0);
+        }
+    }
+}
+
+/// Each byte value's 8 bits spread to 8 bytes of 0 or 1 (little-endian).
+const SPREAD: [u64; 256] = {
+    let mut t = [0u64; 256];
+    let mut v = 0;
+    while v < 256 {
+        let mut b = 0;
+        while b < 8 {
+            t[v] |= ((v as u64 >> b) & 1) << (8 * b);
+            b += 1;
+        }
+        v += 1;
+    }
+    t
+};
+
+fn unpack(packed: &[u8], width: usize, img: &mut [u8]) {
+    let words = width.div_ceil(64);
+    for (bits, row) in packed.chunks_exact(words * 8).zip(img.chunks_exact_mut(width)) {
+        let mut eights = row.chunks_exact_mut(8);
+        for (c, &b) in eights.by_ref().zip(bits) {
+            c.copy_from_slice(&SPREAD[usize::from(b)].to_le_bytes());
+        }
+        let tail = eights.into_remainder();
+        if !tail.is_empty() {
+            let last = bits[width / 8];
+            for (i, p) in tail.iter_mut().enumerate() {
+                *p = (last >> i) & 1;
+            }
+        }
+    }
+}
+
+/// One 3x3 dilation (`MAX`) or erosion of a packed image in place, through `spare`.
+/// Outside the image a dilation sees 0 and an erosion 1: the same as the nearest edge
+/// pixel, which is in the neighbourhood already.
+fn packed_pass<const MAX: bool>(img: &mut [u8], spare: &mut [u8], width: usize) {
+    let words = width.div_ceil(64);
+    let op = |a: u64, b: u64| if MAX { a | b } else { a & b };
+    let outside = if MAX { 0 } else { u64::MAX };
+    let tail_bits = width - (words - 1) * 64;
+    let valid = if tail_bits == 64 {
+        u64::MAX
+    } else {
+        (1u64 << tail_bits) - 1
+    };
+    // Horizontal, img -> spare; the bits past the row's end read as outside.
+    for (src, dst) in img.chunks_exact(words * 8).zip(spare.chunks_exact_mut(words * 8)) {
+        let get = |i: usize| {
+            if i >= words {
+                outside
+            } else if i == words - 1 {
+                word(src, i) | (outside & !valid)
+            } else {
+                word(src, i)
+            }
+        };
+        let mut prev = outside;
+        let mut cur = get(0);
+        for i in 0..words {
+            let next = get(i + 1);
+            let left = (cur << 1) | (prev >> 63);
+            let right = (cur >> 1) | (next << 63);
+            let mut v = op(op(cur, left), right);
+            if i == words - 1 {
+                v &= valid;
+            }
+            set_word(dst, i, v);
+            (prev, cur) = (cur, next);
+        }
+    }
+    // Vertical, spare -> img, rows clamped to the image.
+    let height = img.len() / (words * 8);
+    let row = |y: usize| &spare[y * words * 8..][..words * 8];
+    for y in 0..height {
+        let (up, mid, down) = (
+            row(y.saturating_sub(1)),
+            row(y),
+            row((y + 1).min(height - 1)),
+        );
+        let out = &mut img[y * words * 8..][..words * 8];
+        for (o, ((a, b), c)) in out
+            .chunks_exact_mut(8)
+            .zip(up.chunks_exact(8).zip(mid.chunks_exact(8)).zip(down.chunks_exact(8)))
+        {
+            let v = |x: &[u8]| u64::from_le_bytes(x.try_into().unwrap_or([0; 8]));
+            o.copy_from_slice(&op(op(v(a), v(b)), v(c)).to_le_bytes());
+        }
     }
 }
 
@@ -106,6 +265,18 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// The packed clean-up is the byte-wise one, across word boundaries and for
+        /// images too narrow to pack.
+        #[test]
+        fn packed_matches_reference(w in 1usize..200, h in 1usize..9, open in 0u32..3, close in 0u32..3, density in 0.1f64..0.9, seed in proptest::collection::vec(0.0f64..1.0, 1600)) {
+            let img: Vec<u8> = seed[..w * h].iter().map(|&r| u8::from(r < density)).collect();
+            let (mut fast, mut slow) = (img.clone(), img.clone());
+            let mut s = vec![0; w * h];
+            clean_up(&mut fast, &mut s, w, open, close);
+            clean_up_reference(&mut slow, &mut s, w, open, close);
+            proptest::prop_assert_eq!(fast, slow);
+        }
+
         #[test]
         fn matches_naive(w in 1usize..12, h in 1usize..12, seed in proptest::collection::vec(0u8..2, 144)) {
             let img: Vec<u8> = seed[..w * h].to_vec();

@@ -10,6 +10,8 @@
 //! M_n itself, W_n = W_{n−1} + α M_n (1 − W_{n−1}), and decays only where motion cropping
 //! says the sample is background the target has just uncovered.
 
+use super::simd;
+
 /// Weight below which a sample does not take part in matching.
 const MIN_WEIGHT: f32 = 0.05;
 /// Below this weighted variance (grey levels²) a patch has no structure for NCC.
@@ -535,36 +537,6 @@ impl LaneJob<'_> {
             }
             .ncc();
         }
-    }
-}
-
-/// The widest vector instructions the CPU has, found at run time (the release binary is
-/// built for any x86-64, where only SSE2 is certain).
-mod simd {
-    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-    pub enum Level {
-        /// Whatever the build targets (SSE2 on x86-64).
-        Base,
-        #[cfg(target_arch = "x86_64")]
-        Avx2,
-    }
-
-    pub fn best() -> Level {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            return Level::Avx2;
-        }
-        Level::Base
-    }
-
-    /// Every level this CPU can run (for tests comparing them).
-    #[cfg(test)]
-    pub fn all() -> Vec<Level> {
-        let mut v = vec![Level::Base];
-        if best() != Level::Base {
-            v.push(best());
-        }
-        v
     }
 }
 

@@ -167,7 +167,7 @@ impl Template {
             return self.search_reference(p, left, top, radius);
         };
         let reach = radius as i32 * self.step as i32;
-        let row = &mut [0u8; MAX_ROW_BYTES];
+        let row = &mut Gathered::new();
         let mut best = (f32::NEG_INFINITY, left, top);
         let mut dy = -reach;
         while dy <= reach {
@@ -245,7 +245,7 @@ impl Template {
         &self,
         p: Planes,
         (samples, left, top, stride, lanes): (&Samples, i32, i32, i32, usize),
-        row: &mut Row,
+        row: &mut Gathered,
         level: simd::Level,
     ) -> [f32; MAX_LANES] {
         let mut out = [0f32; MAX_LANES];
@@ -313,8 +313,45 @@ const MAX_ROWS: usize = 128;
 /// Most pixels of one image row a lane job gathers (on the stack); wider templates use
 /// the reference.
 const MAX_ROW_BYTES: usize = 4096;
-/// One image row's pixels as a lane job gathers them.
-type Row = [u8; MAX_ROW_BYTES];
+/// Rows [`Gathered`] keeps, and their most bytes.
+const CACHE_ROWS: usize = 64;
+const CACHE_ROW_BYTES: usize = 128;
+
+/// Image rows as lane jobs gather them, for one search. The coarse pass meets each image
+/// row from several search rows (`y = top + dy + j step`), so short gathered rows are kept
+/// by row (direct-mapped) and gathered once.
+struct Gathered {
+    row: [u8; MAX_ROW_BYTES],
+    cache: [u8; CACHE_ROWS * CACHE_ROW_BYTES],
+    /// What each cache slot holds: row, left edge and stride, 0 when empty.
+    tags: [u64; CACHE_ROWS],
+}
+
+impl Gathered {
+    fn new() -> Self {
+        Gathered {
+            row: [0; MAX_ROW_BYTES],
+            cache: [0; CACHE_ROWS * CACHE_ROW_BYTES],
+            tags: [0; CACHE_ROWS],
+        }
+    }
+
+    /// Image row `y` (`row`) gathered from `left` by `layout`.
+    fn get(&mut self, y: usize, left: usize, layout: &Layout, row: &[u8]) -> &[u8] {
+        if layout.stride * layout.len > CACHE_ROW_BYTES {
+            layout.gather(row, left, &mut self.row);
+            return &self.row;
+        }
+        let slot = y % CACHE_ROWS;
+        let tag = 1 + (y as u64 | (left as u64) << 21 | (layout.stride as u64) << 42);
+        let out = &mut self.cache[slot * CACHE_ROW_BYTES..][..CACHE_ROW_BYTES];
+        if self.tags[slot] != tag {
+            layout.gather(row, left, out);
+            self.tags[slot] = tag;
+        }
+        out
+    }
+}
 
 /// The weighted sums of one NCC.
 #[derive(Default)]
@@ -391,7 +428,7 @@ impl Layout {
 
     /// Gathers the phases in use of `row` from `left` into `out` (pixels past the row end
     /// read as 0: only spare lanes reach them).
-    fn gather(&self, row: &[u8], left: usize, out: &mut Row) {
+    fn gather(&self, row: &[u8], left: usize, out: &mut [u8]) {
         let row = &row[left..];
         if self.stride == 1 {
             let n = self.len.min(row.len());
@@ -405,10 +442,12 @@ impl Layout {
             }
             let dst = &mut out[q * self.len..][..self.len];
             let src = row.get(q..).unwrap_or(&[]);
-            let mut pixels = src.iter().step_by(self.stride);
-            for d in dst.iter_mut() {
-                *d = pixels.next().copied().unwrap_or(0);
+            let mut n = 0;
+            for (d, &v) in dst.iter_mut().zip(src.iter().step_by(self.stride)) {
+                *d = v;
+                n += 1;
             }
+            dst[n..].fill(0);
         }
     }
 }
@@ -421,12 +460,13 @@ struct Samples {
     /// Gathering for the coarse search and for the 1-pixel refinement.
     coarse: Layout,
     fine: Layout,
+    /// Sums of `w`, `w t` and `w t t` over every sample, in order.
+    totals: (f32, f32, f32),
 }
 
 impl Samples {
     fn of(t: &Template, coarse: usize) -> Option<Self> {
-        if (t.cols * t.rows) as usize > MAX_SAMPLES || t.rows as usize > MAX_ROWS || coarse > 64
-        {
+        if (t.cols * t.rows) as usize > MAX_SAMPLES || t.rows as usize > MAX_ROWS || coarse > 64 {
             return None;
         }
         let mut s = Samples {
@@ -434,6 +474,7 @@ impl Samples {
             row_start: [0; MAX_ROWS + 1],
             coarse: Layout::new(1, 1, 1, &[]),
             fine: Layout::new(1, 1, 1, &[]),
+            totals: (0.0, 0.0, 0.0),
         };
         let mut n = 0;
         let cols = t.cols as usize;
@@ -459,6 +500,9 @@ impl Samples {
         s.fine = Layout::new(1, t.cols, t.step, &s.list[..n]);
         for sample in &mut s.list[..n] {
             sample.coarse_at = s.coarse.at(sample.x as usize) as u32;
+            s.totals.0 += sample.w;
+            s.totals.1 += sample.wt;
+            s.totals.2 += sample.wtt;
         }
         Some(s)
     }
@@ -481,7 +525,12 @@ struct LaneJob<'a> {
 }
 
 impl LaneJob<'_> {
-    fn run<const N: usize>(&self, level: simd::Level, row: &mut Row, out: &mut [f32; MAX_LANES]) {
+    fn run<const N: usize>(
+        &self,
+        level: simd::Level,
+        row: &mut Gathered,
+        out: &mut [f32; MAX_LANES],
+    ) {
         match level {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Level::Avx2` is only chosen when the CPU reports AVX2.
@@ -492,31 +541,36 @@ impl LaneJob<'_> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn run_avx2<const N: usize>(&self, row: &mut Row, out: &mut [f32; MAX_LANES]) {
+    fn run_avx2<const N: usize>(&self, row: &mut Gathered, out: &mut [f32; MAX_LANES]) {
         self.lanes::<N>(row, out);
     }
 
     /// The sums of every lane, each in the reference's sample order. Multiplies and adds
     /// stay separate (Rust never fuses them), so every lane is bit for bit the reference.
     #[inline(always)]
-    fn lanes<const N: usize>(&self, gathered: &mut Row, out: &mut [f32; MAX_LANES]) {
+    fn lanes<const N: usize>(&self, gathered: &mut Gathered, out: &mut [f32; MAX_LANES]) {
         let p = self.p;
         let fine = self.layout.stride == 1;
-        let (mut sw, mut st, mut stt) = (0f32, 0f32, 0f32);
+        // One-pixel lanes read the image row itself when every lane's pixels are in it.
+        let direct = fine && self.left + self.layout.len <= p.width;
+        let in_image = |j: usize| {
+            let y = self.top + j as i32 * self.step;
+            (y >= 0 && y < p.height as i32).then_some(y as usize)
+        };
         let (mut si, mut sii, mut sti) = ([0f32; N], [0f32; N], [0f32; N]);
         for j in 0..self.rows {
-            let y = self.top + j as i32 * self.step;
-            if y < 0 || y >= p.height as i32 {
+            let Some(y) = in_image(j) else {
                 continue;
-            }
-            let row = &p.image[y as usize * p.width..][..p.width];
-            self.layout.gather(row, self.left, gathered);
+            };
+            let row = &p.image[y * p.width..][..p.width];
+            let pixels: &[u8] = if direct {
+                &row[self.left..]
+            } else {
+                gathered.get(y, self.left, self.layout, row)
+            };
             for s in self.samples.row(j) {
-                sw += s.w;
-                st += s.wt;
-                stt += s.wtt;
                 let at = if fine { s.x } else { s.coarse_at } as usize;
-                let px = &gathered[at..][..N];
+                let px = &pixels[at..][..N];
                 for k in 0..N {
                     let v = f32::from(px[k]);
                     let wv = s.w * v;
@@ -526,6 +580,22 @@ impl LaneJob<'_> {
                 }
             }
         }
+        // The template-only sums, in the same sample order (apart from the lanes, so no
+        // lane waits on their chain of adds): once per search when every row is in the
+        // image.
+        let (sw, st, stt) = if (0..self.rows).all(|j| in_image(j).is_some()) {
+            self.samples.totals
+        } else {
+            let (mut sw, mut st, mut stt) = (0f32, 0f32, 0f32);
+            for j in (0..self.rows).filter(|&j| in_image(j).is_some()) {
+                for s in self.samples.row(j) {
+                    sw += s.w;
+                    st += s.wt;
+                    stt += s.wtt;
+                }
+            }
+            (sw, st, stt)
+        };
         for k in 0..N {
             out[k] = Sums {
                 sw,
@@ -658,17 +728,18 @@ mod tests {
 
     proptest::proptest! {
         /// The lane-parallel search gives the reference's score and position bit for bit,
-        /// near the image borders too, with fractional weights (after IIR updates).
+        /// near the image borders too, with fractional weights (after IIR updates), and
+        /// on images taller than the gathered-row cache.
         #[test]
         fn search_matches_reference(
             w in 8usize..48,
-            h in 8usize..40,
-            px in proptest::collection::vec(0u8..=255, 48 * 40),
-            mot in proptest::collection::vec(proptest::bool::weighted(0.7), 48 * 40),
+            h in 8usize..150,
+            px in proptest::collection::vec(0u8..=255, 48 * 150),
+            mot in proptest::collection::vec(proptest::bool::weighted(0.7), 48 * 150),
             bw in 1u32..40,
-            bh in 1u32..40,
+            bh in 1u32..140,
             left in -8i32..48,
-            top in -8i32..40,
+            top in -8i32..150,
             max_side in 4u32..12,
             radius in 0u32..4,
             alpha in 0.0f32..1.0,

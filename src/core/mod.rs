@@ -469,7 +469,7 @@ impl Core {
             rc.open_iterations,
             rc.close_iterations,
         );
-        self.output.stats.motion_pixels = b.motion.iter().map(|&m| u32::from(m)).sum();
+        self.output.stats.motion_pixels = morph::count_set(&b.motion);
         let vigil = self.config.mode == Mode::Vigil;
         let support = vigil.then_some(&b.moving[..]);
         self.labeller

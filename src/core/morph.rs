@@ -6,6 +6,8 @@
 //! is two shifts and two ands or ors); the byte-wise [`erode`] and [`dilate`] are the
 //! reference it is tested against ([`clean_up_reference`]).
 
+use super::simd;
+
 fn horizontal<const MAX: bool>(src: &[u8], dst: &mut [u8], width: usize) {
     for (s, d) in src.chunks_exact(width).zip(dst.chunks_exact_mut(width)) {
         if width == 1 {
@@ -52,13 +54,7 @@ pub fn dilate(img: &mut [u8], scratch: &mut [u8], width: usize) {
 }
 
 /// `open` openings then `close` closings, byte by byte: the reference of [`clean_up`].
-pub fn clean_up_reference(
-    img: &mut [u8],
-    scratch: &mut [u8],
-    width: usize,
-    open: u32,
-    close: u32,
-) {
+pub fn clean_up_reference(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, close: u32) {
     for _ in 0..open {
         erode(img, scratch, width);
         dilate(img, scratch, width);
@@ -96,6 +92,19 @@ pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, clo
     unpack(packed, width, img);
 }
 
+simd::avx2_or_reference! {
+    /// The sum of an image's bytes (the pixels set in a 0/1 image): 16-bit partial sums
+    /// of 256 bytes (at most 65280, so they cannot overflow), which vectorise, then 32-bit.
+    pub fn count_set = count_set_kernel(img: &[u8]) -> u32
+}
+
+#[inline(always)]
+fn count_set_kernel(img: &[u8]) -> u32 {
+    img.chunks(256)
+        .map(|c| u32::from(c.iter().fold(0u16, |a, &m| a + u16::from(m))))
+        .sum()
+}
+
 /// Word `i` of a packed image stored as bytes (little-endian, bit `b` = pixel `64 i + b`).
 fn word(buf: &[u8], i: usize) -> u64 {
     u64::from_le_bytes(buf[8 * i..8 * i + 8].try_into().unwrap_or([0; 8]))
@@ -112,17 +121,25 @@ const GATHER: u64 = 0x0102_0408_1020_4080;
 /// Packs a 0/1 image, each row to whole words, the bits past the row's end clear.
 fn pack(img: &[u8], width: usize, packed: &mut [u8]) {
     let words = width.div_ceil(64);
-    for (row, out) in img.chunks_exact(width).zip(packed.chunks_exact_mut(words * 8)) {
-        let eights = row.chunks_exact(8);
+    for (row, out) in img
+        .chunks_exact(width)
+        .zip(packed.chunks_exact_mut(words * 8))
+    {
+        // Sixteen pixels at a time with SSE2 (every x86-64 has it), the rest 8 at a time.
+        let done = pack_sixteens(row, out);
+        let eights = row[8 * done..].chunks_exact(8);
         let tail = eights.remainder();
-        let mut n = 0;
-        for (o, c) in out.iter_mut().zip(eights) {
+        let mut n = done;
+        for (o, c) in out[done..].iter_mut().zip(eights) {
             let v = u64::from_le_bytes(c.try_into().unwrap_or([0; 8])) & 0x0101_0101_0101_0101;
             *o = (v.wrapping_mul(GATHER) >> 56) as u8;
             n += 1;
         }
         if n < out.len() {
-            out[n] = tail.iter().enumerate().fold(0, |b, (i, &p)| b | (p & 1) << i);
+            out[n] = tail
+                .iter()
+                .enumerate()
+                .fold(0, |b, (i, &p)| b | (p & 1) << i);
             out[n + 1..].fill(0);
         }
     }
@@ -145,9 +162,13 @@ const SPREAD: [u64; 256] = {
 
 fn unpack(packed: &[u8], width: usize, img: &mut [u8]) {
     let words = width.div_ceil(64);
-    for (bits, row) in packed.chunks_exact(words * 8).zip(img.chunks_exact_mut(width)) {
-        let mut eights = row.chunks_exact_mut(8);
-        for (c, &b) in eights.by_ref().zip(bits) {
+    for (bits, row) in packed
+        .chunks_exact(words * 8)
+        .zip(img.chunks_exact_mut(width))
+    {
+        let done = unpack_sixteens(bits, row);
+        let mut eights = row[8 * done..].chunks_exact_mut(8);
+        for (c, &b) in eights.by_ref().zip(&bits[done..]) {
             c.copy_from_slice(&SPREAD[usize::from(b)].to_le_bytes());
         }
         let tail = eights.into_remainder();
@@ -158,6 +179,59 @@ fn unpack(packed: &[u8], width: usize, img: &mut [u8]) {
             }
         }
     }
+}
+
+/// Packs whole 16-pixel groups of `row` into `out` (two bytes each) with SSE2's byte
+/// mask; returns the bytes written.
+#[cfg(target_arch = "x86_64")]
+fn pack_sixteens(row: &[u8], out: &mut [u8]) -> usize {
+    use std::arch::x86_64::{_mm_loadu_si128, _mm_movemask_epi8, _mm_slli_epi16};
+    let mut n = 0;
+    for (c, o) in row.chunks_exact(16).zip(out.chunks_exact_mut(2)) {
+        // SAFETY: `c` is 16 readable bytes; SSE2 is part of every x86-64.
+        let bits = unsafe {
+            let v = _mm_loadu_si128(c.as_ptr().cast());
+            // Bit 0 of each byte to its bit 7, which the mask collects.
+            _mm_movemask_epi8(_mm_slli_epi16::<7>(v)) as u16
+        };
+        o.copy_from_slice(&bits.to_le_bytes());
+        n += 2;
+    }
+    n
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn pack_sixteens(_row: &[u8], _out: &mut [u8]) -> usize {
+    0
+}
+
+/// Unpacks whole 16-pixel groups into `row` with SSE2: each pixel's bit selected by a
+/// per-byte mask; returns the packed bytes read.
+#[cfg(target_arch = "x86_64")]
+fn unpack_sixteens(bits: &[u8], row: &mut [u8]) -> usize {
+    use std::arch::x86_64::{
+        _mm_and_si128, _mm_cmpeq_epi8, _mm_set_epi8, _mm_set1_epi8, _mm_setr_epi8, _mm_storeu_si128,
+    };
+    let mut n = 0;
+    for (c, b) in row.chunks_exact_mut(16).zip(bits.chunks_exact(2)) {
+        let (lo, hi) = (b[0] as i8, b[1] as i8);
+        // SAFETY: `c` is 16 writable bytes; SSE2 is part of every x86-64.
+        unsafe {
+            let select = _mm_setr_epi8(1, 2, 4, 8, 16, 32, 64, -128, 1, 2, 4, 8, 16, 32, 64, -128);
+            let v = _mm_set_epi8(
+                hi, hi, hi, hi, hi, hi, hi, hi, lo, lo, lo, lo, lo, lo, lo, lo,
+            );
+            let set = _mm_cmpeq_epi8(_mm_and_si128(v, select), select);
+            _mm_storeu_si128(c.as_mut_ptr().cast(), _mm_and_si128(set, _mm_set1_epi8(1)));
+        }
+        n += 2;
+    }
+    n
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn unpack_sixteens(_bits: &[u8], _row: &mut [u8]) -> usize {
+    0
 }
 
 /// One 3x3 dilation (`MAX`) or erosion of a packed image in place, through `spare`.
@@ -174,7 +248,10 @@ fn packed_pass<const MAX: bool>(img: &mut [u8], spare: &mut [u8], width: usize) 
         (1u64 << tail_bits) - 1
     };
     // Horizontal, img -> spare; the bits past the row's end read as outside.
-    for (src, dst) in img.chunks_exact(words * 8).zip(spare.chunks_exact_mut(words * 8)) {
+    for (src, dst) in img
+        .chunks_exact(words * 8)
+        .zip(spare.chunks_exact_mut(words * 8))
+    {
         let get = |i: usize| {
             if i >= words {
                 outside
@@ -208,10 +285,11 @@ fn packed_pass<const MAX: bool>(img: &mut [u8], spare: &mut [u8], width: usize) 
             row((y + 1).min(height - 1)),
         );
         let out = &mut img[y * words * 8..][..words * 8];
-        for (o, ((a, b), c)) in out
-            .chunks_exact_mut(8)
-            .zip(up.chunks_exact(8).zip(mid.chunks_exact(8)).zip(down.chunks_exact(8)))
-        {
+        for (o, ((a, b), c)) in out.chunks_exact_mut(8).zip(
+            up.chunks_exact(8)
+                .zip(mid.chunks_exact(8))
+                .zip(down.chunks_exact(8)),
+        ) {
             let v = |x: &[u8]| u64::from_le_bytes(x.try_into().unwrap_or([0; 8]));
             o.copy_from_slice(&op(op(v(a), v(b)), v(c)).to_le_bytes());
         }
@@ -275,6 +353,12 @@ mod tests {
             clean_up(&mut fast, &mut s, w, open, close);
             clean_up_reference(&mut slow, &mut s, w, open, close);
             proptest::prop_assert_eq!(fast, slow);
+        }
+
+        #[test]
+        fn count_set_is_the_sum(px in proptest::collection::vec(0u8..=255, 0..3000)) {
+            let want: u32 = px.iter().map(|&m| u32::from(m)).sum();
+            proptest::prop_assert_eq!(count_set(&px), want);
         }
 
         #[test]

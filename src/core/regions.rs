@@ -97,18 +97,26 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
     }
 }
 
-/// Index of the first non-zero byte at or after `x`, or `row.len()`.
+/// Eight bytes of `row` from `x` as one little-endian word (byte `x` lowest).
+fn word_at(row: &[u8], x: usize) -> u64 {
+    u64::from_le_bytes(row[x..x + 8].try_into().unwrap_or([0; 8]))
+}
+
+/// Index of the first non-zero byte at or after `x`, or `row.len()`: 32 then 8 bytes at
+/// a time, the byte found by the word's lowest set bit.
 fn next_set(row: &[u8], mut x: usize) -> usize {
-    while x < row.len() && x % 8 != 0 {
-        if row[x] != 0 {
-            return x;
+    while x + 32 <= row.len() {
+        let any =
+            word_at(row, x) | word_at(row, x + 8) | word_at(row, x + 16) | word_at(row, x + 24);
+        if any != 0 {
+            break;
         }
-        x += 1;
+        x += 32;
     }
     while x + 8 <= row.len() {
-        let word = u64::from_ne_bytes(row[x..x + 8].try_into().unwrap_or([0; 8]));
-        if word != 0 {
-            break;
+        let v = word_at(row, x);
+        if v != 0 {
+            return x + v.trailing_zeros() as usize / 8;
         }
         x += 8;
     }
@@ -118,8 +126,21 @@ fn next_set(row: &[u8], mut x: usize) -> usize {
     x
 }
 
-/// Index of the first zero byte at or after `x`, or `row.len()`.
+const ONES: u64 = 0x0101_0101_0101_0101;
+const HIGHS: u64 = 0x8080_8080_8080_8080;
+
+/// Index of the first zero byte at or after `x`, or `row.len()`: 8 bytes at a time. In
+/// `(v - 1s) & !v & highs` the lowest set bit is the first zero byte's (a borrow only
+/// marks bytes above a zero byte, never below).
 fn next_clear(row: &[u8], mut x: usize) -> usize {
+    while x + 8 <= row.len() {
+        let v = word_at(row, x);
+        let zero = v.wrapping_sub(ONES) & !v & HIGHS;
+        if zero != 0 {
+            return x + zero.trailing_zeros() as usize / 8;
+        }
+        x += 8;
+    }
     while x < row.len() && row[x] != 0 {
         x += 1;
     }
@@ -385,8 +406,20 @@ mod tests {
     }
 
     proptest::proptest! {
+        /// The word-at-a-time scans find the byte a byte-by-byte scan finds, on sparse
+        /// rows of any byte values.
         #[test]
-        fn matches_flood_fill(w in 1usize..20, h in 1usize..20, bits in proptest::collection::vec(proptest::bool::weighted(0.4), 400)) {
+        fn scans_match_bytewise(density in 0.0f64..1.0, seed in proptest::collection::vec((0.0f64..1.0, 1u8..=255), 0..100), from in 0usize..100) {
+            let row: Vec<u8> = seed.iter().map(|&(r, v)| if r < density { v } else { 0 }).collect();
+            let x = from.min(row.len());
+            let set = (x..row.len()).find(|&i| row[i] != 0).unwrap_or(row.len());
+            let clear = (x..row.len()).find(|&i| row[i] == 0).unwrap_or(row.len());
+            proptest::prop_assert_eq!(next_set(&row, x), set);
+            proptest::prop_assert_eq!(next_clear(&row, x), clear);
+        }
+
+        #[test]
+        fn matches_flood_fill(w in 1usize..80, h in 1usize..20, bits in proptest::collection::vec(proptest::bool::weighted(0.4), 1600)) {
             let img: Vec<u8> = bits[..w * h].iter().map(|&b| u8::from(b)).collect();
             let mut got: Vec<_> = regions(&img, w, 1).iter().map(|r| (r.x0, r.y0, r.x1, r.y1, r.area, r.perimeter)).collect();
             let mut want = naive(&img, w);

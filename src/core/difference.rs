@@ -16,14 +16,37 @@ pub fn diff_histogram(
     row_step: usize,
     hist: &mut [u32; 256],
 ) {
+    diff_histogram_with(cur, prev, width, row_step, hist, simd::best());
+}
+
+/// Levels below this are counted by vector compares where a whole block of pixels has
+/// them (most of a quiet frame: sensor noise), with AVX2.
+const SMALL_LEVELS: usize = 8;
+
+fn diff_histogram_with(
+    cur: &[u8],
+    prev: &[u8],
+    width: usize,
+    row_step: usize,
+    hist: &mut [u32; 256],
+    level: simd::Level,
+) {
     // Four partial histograms, so consecutive pixels of the same level (most of a quiet
     // frame) do not wait on each other's increment.
     let mut part = [[0u32; 256]; 4];
+    let mut small = [0u32; SMALL_LEVELS];
     for (c, p) in cur
         .chunks_exact(width)
         .zip(prev.chunks_exact(width))
         .step_by(row_step.max(1))
     {
+        let done = match level {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Level::Avx2` is only reported when the CPU has AVX2.
+            simd::Level::Avx2 => unsafe { small_levels_avx2(c, p, &mut part[0], &mut small) },
+            simd::Level::Base => 0,
+        };
+        let (c, p) = (&c[done..], &p[done..]);
         let (c4, p4) = (c.chunks_exact(4), p.chunks_exact(4));
         for (&a, &b) in c4.remainder().iter().zip(p4.remainder()) {
             part[0][usize::from(a.abs_diff(b))] += 1;
@@ -35,8 +58,69 @@ pub fn diff_histogram(
         }
     }
     for (v, h) in hist.iter_mut().enumerate() {
-        *h = part.iter().map(|q| q[v]).sum();
+        *h = part.iter().map(|q| q[v]).sum::<u32>() + small.get(v).copied().unwrap_or(0);
     }
+}
+
+/// Counts |c - p| over whole 32-pixel blocks of a row: a block whose levels are all below
+/// [`SMALL_LEVELS`] adds to byte counters per level (one compare and one subtract per
+/// level), any other block goes to `hist` pixel by pixel. Returns the pixels done.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn small_levels_avx2(
+    c: &[u8],
+    p: &[u8],
+    hist: &mut [u32; 256],
+    small: &mut [u32; SMALL_LEVELS],
+) -> usize {
+    use std::arch::x86_64::*;
+    let zero = _mm256_setzero_si256();
+    let top = _mm256_set1_epi8(SMALL_LEVELS as i8 - 1);
+    let mut counts = [zero; SMALL_LEVELS];
+    // Byte counters hold at most 255 blocks.
+    let flush = |counts: &mut [__m256i; SMALL_LEVELS], small: &mut [u32; SMALL_LEVELS]| {
+        for (k, n) in counts.iter_mut().enumerate() {
+            let sums = _mm256_sad_epu8(*n, zero);
+            let mut lanes = [0u64; 4];
+            // SAFETY: `lanes` is 32 writable bytes.
+            unsafe { _mm256_storeu_si256(lanes.as_mut_ptr().cast(), sums) };
+            small[k] += lanes.iter().sum::<u64>() as u32;
+            *n = zero;
+        }
+    };
+    let mut pending = 0;
+    let mut done = 0;
+    for (a, b) in c.chunks_exact(32).zip(p.chunks_exact(32)) {
+        // SAFETY: `a` and `b` are 32 readable bytes each.
+        let (va, vb) = unsafe {
+            (
+                _mm256_loadu_si256(a.as_ptr().cast()),
+                _mm256_loadu_si256(b.as_ptr().cast()),
+            )
+        };
+        let d = _mm256_or_si256(_mm256_subs_epu8(va, vb), _mm256_subs_epu8(vb, va));
+        let all_small = _mm256_cmpeq_epi8(_mm256_min_epu8(d, top), d);
+        if _mm256_movemask_epi8(all_small) == -1 {
+            let mut level = zero;
+            for n in counts.iter_mut() {
+                // A match is -1: subtracting it counts one.
+                *n = _mm256_sub_epi8(*n, _mm256_cmpeq_epi8(d, level));
+                level = _mm256_add_epi8(level, _mm256_set1_epi8(1));
+            }
+            pending += 1;
+            if pending == 255 {
+                flush(&mut counts, small);
+                pending = 0;
+            }
+        } else {
+            for (&x, &y) in a.iter().zip(b) {
+                hist[usize::from(x.abs_diff(y))] += 1;
+            }
+        }
+        done += 32;
+    }
+    flush(&mut counts, small);
+    done
 }
 
 /// The median of a histogram of non-negative integers, interpolated inside its bin (bin
@@ -383,17 +467,22 @@ mod tests {
 
     proptest::proptest! {
         #[test]
-        fn diff_histogram_counts_every_sampled_pixel(w in 1usize..20, h in 1usize..12, step in 1usize..4, a in proptest::collection::vec(0u8..=255, 240), b in proptest::collection::vec(0u8..=255, 240)) {
+        fn diff_histogram_counts_every_sampled_pixel(w in 1usize..200, h in 1usize..12, step in 1usize..4, a in proptest::collection::vec(0u8..=255, 2400), noise in proptest::collection::vec(-9i16..=9, 2400), big in 0usize..2400) {
+            // Mostly small differences (sensor noise), with one large one somewhere.
+            let mut b: Vec<u8> = a.iter().zip(&noise).map(|(&v, &d)| (i16::from(v) + d).clamp(0, 255) as u8).collect();
+            b[big] = a[big].wrapping_add(128);
             let (a, b) = (&a[..w * h], &b[..w * h]);
-            let mut got = [0u32; 256];
-            diff_histogram(a, b, w, step, &mut got);
             let mut want = [0u32; 256];
             for y in (0..h).step_by(step) {
                 for x in 0..w {
                     want[usize::from(a[y * w + x].abs_diff(b[y * w + x]))] += 1;
                 }
             }
-            proptest::prop_assert_eq!(got, want);
+            for level in simd::all() {
+                let mut got = [0u32; 256];
+                diff_histogram_with(a, b, w, step, &mut got, level);
+                proptest::prop_assert_eq!(got, want, "{:?}", level);
+            }
         }
     }
 

@@ -120,6 +120,10 @@ fn bench_core(c: &mut Criterion) {
                 ("classify", |t| t.classify_ns),
             ];
             for (name, pick) in stages {
+                // Each stage from the same warm state as the whole core (a long run can
+                // change how many targets are tracked).
+                let mut core = warm_core(&config, &frames);
+                let mut i = 0usize;
                 group.bench_function(BenchmarkId::new(name, &size), |b| {
                     b.iter_custom(|iters| {
                         let mut ns = 0;

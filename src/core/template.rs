@@ -338,7 +338,7 @@ impl Gathered {
 
     /// Image row `y` (`row`) gathered from `left` by `layout`.
     fn get(&mut self, y: usize, left: usize, layout: &Layout, row: &[u8]) -> &[u8] {
-        if layout.stride * layout.len > CACHE_ROW_BYTES {
+        if layout.used_bytes() > CACHE_ROW_BYTES {
             layout.gather(row, left, &mut self.row);
             return &self.row;
         }
@@ -419,6 +419,12 @@ impl Layout {
             len: span / stride + 1,
             phases,
         }
+    }
+
+    /// Bytes of a gathered row up to the end of the last phase in use (an even step uses
+    /// phase 0 only).
+    fn used_bytes(&self) -> usize {
+        (64 - self.phases.leading_zeros() as usize).max(1) * self.len
     }
 
     /// Where a sample at column offset `x` starts in the gathered row.

@@ -21,25 +21,25 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// Per scene, the MOTA and IDF1 floors the core must hold (mean over the held-out seeds)
 /// while it is below the bar: the measured value less 0.03.
 const FLOORS: [(&str, f64, f64); 10] = [
-    ("pedestrian-crossing", 0.43, 0.48),
+    ("pedestrian-crossing", 0.59, 0.56),
     ("car-crossing", 0.55, 0.70),
-    ("mixed-traffic", 0.37, 0.48),
-    ("car-stops", 0.06, 0.39),
-    ("pedestrians-occlusion", -0.10, 0.40),
-    ("behind-pole", 0.53, 0.70),
-    ("group", -0.10, 0.12),
-    ("illumination-drift", -0.06, 0.45),
+    ("mixed-traffic", 0.49, 0.54),
+    ("car-stops", 0.12, 0.42),
+    ("pedestrians-occlusion", 0.05, 0.47),
+    ("behind-pole", 0.61, 0.74),
+    ("group", -0.05, 0.15),
+    ("illumination-drift", 0.07, 0.50),
     ("distant-targets", 0.40, 0.52),
-    ("light-switch", -0.28, 0.42),
+    ("light-switch", -0.17, 0.49),
 ];
 
 /// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
-/// must not report more than this while it is above the bar (measured 274, plus a margin).
+/// must not report more than this while it is above the bar (measured 258, plus a margin).
 const CLUTTER_CEILING: usize = 300;
 
 /// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
-/// core must not make more than this while it is above the bar (measured 297, plus a margin).
-const LIGHT_SWITCH_FP_CEILING: u64 = 320;
+/// core must not make more than this while it is above the bar (measured 283, plus a margin).
+const LIGHT_SWITCH_FP_CEILING: u64 = 300;
 
 /// Share of the stopped car's frames on which it must be matched while the 0.8 bar is not
 /// met (measured 0.08 on seed 201, less a margin).
@@ -196,4 +196,12 @@ fn stopped_car_keeps_its_id() {
             car.len()
         );
     }
+}
+
+/// Not a check: the diagnosis table (`tests/accuracy_support/diagnose.rs`), run on demand:
+/// `VIGIL_SEEDS=101,102,103 cargo test --test accuracy -- --ignored --nocapture diagnose`.
+#[test]
+#[ignore = "a diagnosis tool that prints a table; run with --ignored"]
+fn diagnose() {
+    accuracy_support::diagnose::diagnose();
 }

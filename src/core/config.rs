@@ -111,6 +111,12 @@ pub struct BackgroundConfig {
     /// Remove a global brightness offset (the median of I - B) before thresholding, so a
     /// slow illumination change is not motion.
     pub compensate_offset: bool,
+    /// Cast shadows: a foreground pixel darker than the background by a factor between
+    /// this and 1 (I - offset in [ratio * B, B)) looks like shadow on the ground. The box
+    /// a target is tracked and reported with is that of its region's pixels that do not
+    /// (a contact shadow widens a walker's box to twice its width). Classification still
+    /// sees the whole region. 1 disables.
+    pub shadow_ratio: f32,
 }
 
 impl Default for BackgroundConfig {
@@ -123,6 +129,7 @@ impl Default for BackgroundConfig {
             freeze_tracked: true,
             max_freeze_frames: 45,
             compensate_offset: true,
+            shadow_ratio: 0.8,
         }
     }
 }
@@ -345,6 +352,11 @@ impl CoreConfig {
             b.threshold_floor.is_finite() && (0.0..256.0).contains(&b.threshold_floor),
             "background.threshold_floor",
             "must be 0 to 255",
+        );
+        check(
+            unit(b.shadow_ratio),
+            "background.shadow_ratio",
+            "must be 0 to 1",
         );
         let r = &self.regions;
         check(

@@ -49,6 +49,8 @@ pub struct Potential {
     pub path: f32,
     /// Centroid change on the last frame (px/frame).
     pub velocity: (f32, f32),
+    /// Columns the region's cast shadow adds on its left and right (vigil mode).
+    pub shadow: (u16, u16),
 }
 
 impl Potential {
@@ -69,6 +71,7 @@ impl Potential {
             travel: 0.0,
             path: 0.0,
             velocity: (0.0, 0.0),
+            shadow: (0, 0),
         }
     }
 

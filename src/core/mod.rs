@@ -131,6 +131,13 @@ pub struct Core {
     sigma: Option<f32>,
     /// This frame's background learning rate (* 4096).
     learn_rate: i32,
+    /// This frame's brightness offset of I against B (* 256).
+    offset: i32,
+    /// Per region, the columns its cast shadow adds on the left and on the right.
+    shadows: Vec<(u16, u16)>,
+    /// Per column scratch for `body_box`.
+    body_cols: Vec<u16>,
+    body_rows: Vec<u16>,
     noise_hist: Box<[u32; 256]>,
     offset_hist: Box<[u32; 512]>,
     matches: Vec<u32>,
@@ -159,6 +166,10 @@ impl Core {
             next_id: 1,
             sigma: None,
             learn_rate: 0,
+            offset: 0,
+            shadows: Vec::new(),
+            body_cols: Vec::new(),
+            body_rows: Vec::new(),
             noise_hist: Box::new([0; 256]),
             offset_hist: Box::new([0; 512]),
             matches: Vec::new(),
@@ -318,6 +329,10 @@ impl Core {
         }
         b.background.clear();
         b.background.resize(n, 0);
+        self.body_cols.clear();
+        self.body_cols.resize(w, 0);
+        self.body_rows.clear();
+        self.body_rows.resize(w, 0);
         self.rebuild_mask();
     }
 
@@ -431,6 +446,7 @@ impl Core {
                     rate: (rate * 4096.0).round().max(1.0) as i32,
                 };
                 self.learn_rate = step.rate;
+                self.offset = step.offset;
                 difference::three_frame_foreground(
                     dc,
                     dp1,
@@ -456,6 +472,7 @@ impl Core {
         self.features.clear();
         self.classes.clear();
         self.votes.clear();
+        self.shadows.clear();
         let b = &mut self.buf;
         if !ran {
             return;
@@ -490,8 +507,40 @@ impl Core {
             self.votes
                 .push(if vigil && cut { None } else { Some(class) });
         }
+        if vigil && self.config.background.shadow_ratio < 1.0 {
+            self.find_shadows();
+        } else {
+            self.shadows.resize(self.regions.len(), (0, 0));
+        }
         self.claims.clear();
         self.claims.resize(self.regions.len(), 0);
+    }
+
+    /// The columns each region's cast shadow adds to its box (vigil mode;
+    /// `background.shadow_ratio`). Only the reported box leaves them out: tracking,
+    /// gating and classification see the whole region.
+    fn find_shadows(&mut self) {
+        let b = &self.buf;
+        let shadow = ShadowTest {
+            ratio: (self.config.background.shadow_ratio * 256.0) as i32,
+            offset: self.offset,
+        };
+        for r in &self.regions {
+            let trim = body_box(
+                r,
+                &b.scur,
+                &b.background,
+                &b.motion,
+                b.width,
+                shadow,
+                &mut self.body_cols,
+                &mut self.body_rows,
+            )
+            .map_or((0, 0), |(x0, _, x1, _)| {
+                ((x0 - r.x0) as u16, (r.x1 - x1) as u16)
+            });
+            self.shadows.push(trim);
+        }
     }
 
     /// The background learns this frame (vigil mode; Collins et al. 2000): not where
@@ -557,6 +606,9 @@ impl Core {
             let class_of = m.region.filter(|_| !shared).and_then(|r| self.votes[r]);
             let region = m.region.map(|r| self.regions[r]);
             let ev = self.tracks[i].apply(planes, m, region, shared, class_of, &tc, vigil);
+            if let Some(r) = m.region.filter(|_| !shared) {
+                self.tracks[i].shadow = self.shadows[r];
+            }
             let t = &self.tracks[i];
             if t.reported {
                 for kind in ev.into_iter().flatten() {
@@ -643,6 +695,7 @@ impl Core {
                 let j = j as usize;
                 let mut p = p;
                 p.extend(self.regions[j], self.features[j], self.votes[j]);
+                p.shadow = self.shadows[j];
                 self.claims[j] = 1;
                 self.next_potentials.push(p);
             }
@@ -650,12 +703,9 @@ impl Core {
         // Unmatched free regions are new potential targets.
         for j in 0..self.regions.len() {
             if self.claims[j] == 0 {
-                self.next_potentials.push(Potential::new(
-                    self.regions[j],
-                    self.features[j],
-                    self.votes[j],
-                    seq,
-                ));
+                let mut p = Potential::new(self.regions[j], self.features[j], self.votes[j], seq);
+                p.shadow = self.shadows[j];
+                self.next_potentials.push(p);
             }
         }
         std::mem::swap(&mut self.potentials, &mut self.next_potentials);
@@ -696,6 +746,7 @@ impl Core {
             crop,
             template,
         );
+        t.shadow = p.shadow;
         let vigil = self.config.mode == Mode::Vigil;
         if vigil && self.config.background.smooth {
             t.report_inset = self.config.tracking.report_inset;
@@ -775,6 +826,82 @@ impl Core {
     }
 }
 
+/// Regions fewer rows high keep their shadow: a distant walker's foot and its shadow
+/// band are a pixel or two each, and cannot be told apart (chosen on seeds 101-106).
+const SHADOW_MIN_HEIGHT: usize = 16;
+
+/// Which foreground pixels look like cast shadow: `I - offset` in `[ratio * B, B)`
+/// (fixed point: `ratio` and `offset` * 256, B 8.8).
+#[derive(Debug, Clone, Copy)]
+struct ShadowTest {
+    ratio: i32,
+    offset: i32,
+}
+
+impl ShadowTest {
+    fn is_shadow(&self, cur: u8, bg: u16) -> bool {
+        let i = (i32::from(cur) << 8) - self.offset;
+        let b = i32::from(bg);
+        i < b && i * 256 >= self.ratio * b
+    }
+}
+
+/// `r`'s box `(x0, y0, x1, y1)` less its cast shadow: a contact shadow lies on the
+/// ground at the target's foot, a band wider than the target and a few pixels high. Side
+/// columns are trimmed while their foreground lies in the bottom third of the box only
+/// and holds fewer than 2 pixels that are not shadow. A dark target's body, which may
+/// pass the ratio test, reaches higher, so it stays. `None` when nothing is trimmed.
+/// `fg` and `body` are scratch, at least the image's width long.
+#[allow(clippy::too_many_arguments)]
+fn body_box(
+    r: &Region,
+    cur: &[u8],
+    bg: &[u16],
+    motion: &[u8],
+    width: usize,
+    shadow: ShadowTest,
+    fg: &mut [u16],
+    body: &mut [u16],
+) -> Option<(u32, u32, u32, u32)> {
+    let (x0, x1) = (r.x0 as usize, r.x1 as usize);
+    let (y0, y1) = (r.y0 as usize, r.y1 as usize);
+    let (w, h) = (x1 - x0, y1 - y0);
+    if h < SHADOW_MIN_HEIGHT {
+        return None;
+    }
+    // Per column: the topmost foreground row in fg[..w] (h when none), the pixels that
+    // are not shadow in body[..w].
+    fg[..w].fill(h as u16);
+    body[..w].fill(0);
+    for y in y0..y1 {
+        let row = y * width;
+        for x in x0..x1 {
+            let i = row + x;
+            if motion[i] != 0 {
+                let c = x - x0;
+                fg[c] = fg[c].min((y - y0) as u16);
+                body[c] += u16::from(!shadow.is_shadow(cur[i], bg[i]));
+            }
+        }
+    }
+    let foot = (2 * h / 3) as u16;
+    let shadow_col = |c: usize| fg[c] >= foot && body[c] < 2;
+    let left = (0..w).find(|&c| !shadow_col(c))?;
+    let right = (0..w).rev().find(|&c| !shadow_col(c))? + 1;
+    if left == 0 && right == w {
+        return None;
+    }
+    // A trimmed side keeps one shadow column: the reported box is inset by the smoothing
+    // halo, which the trimmed side no longer has.
+    let (left, right) = (left.saturating_sub(1), (right + 1).min(w));
+    Some((
+        (x0 + left) as u32,
+        y0 as u32,
+        (x0 + right) as u32,
+        y1 as u32,
+    ))
+}
+
 /// The track as a reported [`Target`], reusing a spare target's trajectory buffer.
 fn snapshot(spare: &mut Vec<Target>, t: &Track) -> Target {
     let mut target = spare.pop().unwrap_or_else(|| Target {
@@ -796,5 +923,93 @@ fn snapshot(spare: &mut Vec<Target>, t: &Track) -> Target {
 impl Default for Core {
     fn default() -> Self {
         Core::new(CoreConfig::default(), ClassifierModel::builtin())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 3-wide body, 18 rows high, on a background of 100, with a shadow band (80, ratio
+    /// 0.8) 2 rows high and 3 columns wider on each side at its foot.
+    #[test]
+    fn body_box_leaves_out_the_shadow_band() {
+        let (w, h) = (12usize, 20usize);
+        let mut cur = vec![100u8; w * h];
+        let mut motion = vec![0u8; w * h];
+        for y in 1..19 {
+            for x in 5..8 {
+                cur[y * w + x] = 30;
+                motion[y * w + x] = 1;
+            }
+        }
+        for y in 17..19 {
+            for x in 2..11 {
+                if !(5..8).contains(&x) {
+                    cur[y * w + x] = 82;
+                    motion[y * w + x] = 1;
+                }
+            }
+        }
+        let bg = vec![100u16 << 8; w * h];
+        let r = Region {
+            x0: 2,
+            y0: 1,
+            x1: 11,
+            y1: 19,
+            area: 0,
+            perimeter: 0,
+            cx: 0.0,
+            cy: 0.0,
+            support: 0,
+        };
+        let shadow = ShadowTest {
+            ratio: (0.8 * 256.0) as i32,
+            offset: 0,
+        };
+        let (mut a, mut b) = (vec![0u16; w], vec![0u16; w]);
+        // Trimmed to the body, keeping one shadow column each side (for the halo inset).
+        let got = body_box(&r, &cur, &bg, &motion, w, shadow, &mut a, &mut b);
+        assert_eq!(got, Some((4, 1, 9, 19)));
+        // A darker band (ratio 0.6) is not shadow: the box stays.
+        for y in 17..19 {
+            for x in [2, 3, 4, 8, 9, 10] {
+                cur[y * w + x] = 60;
+            }
+        }
+        assert_eq!(
+            body_box(&r, &cur, &bg, &motion, w, shadow, &mut a, &mut b),
+            None
+        );
+    }
+
+    /// A dark body (ratio 0.85 to the background, so every pixel passes the ratio test)
+    /// is tall in every column: nothing is trimmed.
+    #[test]
+    fn dark_body_is_not_shadow() {
+        let (w, h) = (8usize, 20usize);
+        let cur = vec![85u8; w * h];
+        let motion = vec![1u8; w * h];
+        let bg = vec![100u16 << 8; w * h];
+        let r = Region {
+            x0: 0,
+            y0: 0,
+            x1: 8,
+            y1: 20,
+            area: 160,
+            perimeter: 56,
+            cx: 4.0,
+            cy: 10.0,
+            support: 0,
+        };
+        let shadow = ShadowTest {
+            ratio: (0.8 * 256.0) as i32,
+            offset: 0,
+        };
+        let (mut a, mut b) = (vec![0u16; w], vec![0u16; w]);
+        assert_eq!(
+            body_box(&r, &cur, &bg, &motion, w, shadow, &mut a, &mut b),
+            None
+        );
     }
 }

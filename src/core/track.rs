@@ -118,6 +118,9 @@ pub struct Track {
     pub reach: f32,
     /// Frames tracked since the track was made.
     pub tracked: u32,
+    /// Columns of the last matched region that are its cast shadow, left and right: the
+    /// reported box leaves them out.
+    pub shadow: (u16, u16),
 }
 
 fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
@@ -257,6 +260,7 @@ impl Track {
             origin: bbox.centre(),
             reach: 0.0,
             tracked: 0,
+            shadow: (0, 0),
         };
         track.push_trajectory();
         track
@@ -456,9 +460,12 @@ impl Track {
     /// (a target leaving the image is seen only in part).
     pub fn reported_box(&self) -> FBox {
         let b = &self.bbox;
+        // Never more than a third of the box to each side's shadow.
+        let sl = f32::from(self.shadow.0).min(b.width / 3.0);
+        let sr = f32::from(self.shadow.1).min(b.width / 3.0);
         let k = self.report_inset.min(0.25 * b.width).min(0.25 * b.height);
-        let (mut x0, mut y0) = (b.left + k, b.top + k);
-        let (mut x1, mut y1) = (b.left + b.width - k, b.top + b.height - k);
+        let (mut x0, mut y0) = (b.left + sl + k, b.top + k);
+        let (mut x1, mut y1) = (b.left + b.width - sr - k, b.top + b.height - k);
         let (w, h) = self.image_size;
         if w > 0.0 && h > 0.0 {
             x0 = x0.clamp(0.0, w - 1.0);

@@ -1,6 +1,8 @@
 //! Runs the core over a synthetic scene in-process and scores it with `vigil::eval`.
 #![allow(dead_code)]
 
+pub mod diagnose;
+
 use vigil::core::{ClassifierModel, Core, CoreConfig, NoStopwatch};
 use vigil::eval::{Counts, EvalOptions, evaluate};
 use vigil::mot::{GtRow, PredRow};
@@ -14,8 +16,18 @@ pub struct SceneRun {
 }
 
 pub fn run_scene(scene: &str, seed: u64, config: &CoreConfig, model: &ClassifierModel) -> SceneRun {
-    let mut renderer =
-        Renderer::new(scene, seed, &RenderOptions::default()).expect("scene renders");
+    run_scene_with(scene, seed, config, model, &RenderOptions::default())
+}
+
+/// The same, with the synthetic camera's options given.
+pub fn run_scene_with(
+    scene: &str,
+    seed: u64,
+    config: &CoreConfig,
+    model: &ClassifierModel,
+    options: &RenderOptions,
+) -> SceneRun {
+    let mut renderer = Renderer::new(scene, seed, options).expect("scene renders");
     let mut core = Core::new(config.clone(), model.clone());
     let mut gt = Vec::new();
     let mut pred = Vec::new();

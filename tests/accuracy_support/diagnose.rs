@@ -1,0 +1,190 @@
+//! Where a scene's misses and false boxes come from: per scene, the CLEAR MOT counts, the
+//! misses split into "not reported yet" (before the first frame the object is matched at
+//! IoU 0.5), "gap" (no box overlaps it later), "small" and "large" (a box overlaps it at
+//! IoU under 0.5, smaller or larger than the truth), and the false boxes into those that
+//! overlap an object and those on nothing (ghosts, clutter). Matching is greedy per frame,
+//! so the split is approximate; the totals are `vigil::eval`'s.
+//!
+//! `VIGIL_SEEDS` (default 101,102,103), `VIGIL_SCENES` (default all), `VIGIL_VERBOSE=1`
+//! (each miss of the first seed), `VIGIL_CLASSES=1` (matched predicted ids and classes per
+//! object), `VIGIL_NOSHADOW=1` (render without contact shadows), and `VIGIL_SHADOW`,
+//! `VIGIL_TCLASS`, `VIGIL_INSET` to override `background.shadow_ratio`, `classify.t_class`
+//! and `tracking.report_inset`.
+
+use std::collections::BTreeMap;
+
+use vigil::core::{ClassifierModel, CoreConfig};
+use vigil::synth::RenderOptions;
+
+use super::{SCENES, SceneRun, run_scene_with};
+
+pub fn diagnose() {
+    let seeds: Vec<u64> = std::env::var("VIGIL_SEEDS")
+        .unwrap_or("101,102,103".into())
+        .split(',')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let only = std::env::var("VIGIL_SCENES").ok();
+    let verbose = std::env::var("VIGIL_VERBOSE").is_ok();
+    let mut sum_mota = 0.0;
+    let mut sum_idf1 = 0.0;
+    let mut n = 0.0;
+    for scene in SCENES {
+        if let Some(o) = &only {
+            if !o.split(',').any(|s| s == scene) {
+                continue;
+            }
+        }
+        let mut mota = 0.0;
+        let mut idf1 = 0.0;
+        let mut agg = [0u64; 12];
+        for &seed in &seeds {
+            let r = run(scene, seed);
+            let s = r.counts.summary();
+            mota += s.mota / seeds.len() as f64;
+            println!(
+                "   seed {seed}: MOTA {:.3} person {:.2} vehicle {:.2}",
+                s.mota, s.classification.person_accuracy, s.classification.vehicle_accuracy
+            );
+            idf1 += s.idf1 / seeds.len() as f64;
+            agg[0] += r.counts.gt;
+            agg[1] += r.counts.fp;
+            agg[2] += r.counts.fn_;
+            agg[3] += r.counts.idsw;
+            agg[11] += r.pred.len() as u64;
+            // Greedy per-frame diagnosis.
+            let mut by_frame: BTreeMap<u64, (Vec<usize>, Vec<usize>)> = BTreeMap::new();
+            for (i, g) in r.gt.iter().enumerate() {
+                if g.flag != 0 {
+                    by_frame.entry(g.frame).or_default().0.push(i);
+                }
+            }
+            for (i, p) in r.pred.iter().enumerate() {
+                by_frame.entry(p.frame).or_default().1.push(i);
+            }
+            // first frame any prediction overlaps each gt id
+            let mut first_pred: BTreeMap<u64, u64> = BTreeMap::new();
+            let mut first_gt: BTreeMap<u64, u64> = BTreeMap::new();
+            for (f, (gs, ps)) in &by_frame {
+                for &gi in gs {
+                    let g = &r.gt[gi];
+                    first_gt.entry(g.id).or_insert(*f);
+                    if ps.iter().any(|&pi| r.pred[pi].bbox.iou(&g.bbox) >= 0.5) {
+                        first_pred.entry(g.id).or_insert(*f);
+                    }
+                }
+            }
+            for (f, (gs, ps)) in &by_frame {
+                // best IoU per gt
+                for &gi in gs {
+                    let g = &r.gt[gi];
+                    let best = ps
+                        .iter()
+                        .map(|&pi| (r.pred[pi].bbox.iou(&g.bbox), pi))
+                        .fold((0.0, usize::MAX), |a, b| if b.0 > a.0 { b } else { a });
+                    if best.0 >= 0.5 {
+                        continue;
+                    }
+                    let early = first_pred.get(&g.id).is_none_or(|&fp| *f < fp);
+                    if best.0 == 0.0 {
+                        if early {
+                            agg[4] += 1; // never seen yet / never
+                        } else {
+                            agg[5] += 1; // gap later (lost)
+                        }
+                    } else {
+                        let p = &r.pred[best.1];
+                        let ra = p.bbox.width * p.bbox.height / (g.bbox.width * g.bbox.height);
+                        if ra < 1.0 {
+                            agg[6] += 1; // too small
+                        } else {
+                            agg[7] += 1; // too large
+                        }
+                        if verbose && seed == seeds[0] {
+                            println!(
+                                "  f{f} gt{} {:?} pred{} {:?} iou {:.2} vis {:.2}",
+                                g.id, g.bbox, p.id, p.bbox, best.0, g.visibility
+                            );
+                        }
+                    }
+                }
+                for &pi in ps {
+                    let p = &r.pred[pi];
+                    let best = gs
+                        .iter()
+                        .map(|&gi| r.gt[gi].bbox.iou(&p.bbox))
+                        .fold(0.0, f64::max);
+                    if best >= 0.5 {
+                        continue;
+                    }
+                    if best > 0.0 {
+                        agg[8] += 1;
+                    } else {
+                        agg[9] += 1;
+                        if verbose && seed == seeds[0] {
+                            println!("  f{f} ghost pred{} {:?}", p.id, p.bbox);
+                        }
+                    }
+                }
+            }
+            let _ = first_gt;
+            if std::env::var("VIGIL_CLASSES").is_ok() {
+                let mut votes: BTreeMap<(u64, u32), BTreeMap<(u64, u32), u32>> = BTreeMap::new();
+                for g in &r.gt {
+                    for p in &r.pred {
+                        if p.frame == g.frame && p.bbox.iou(&g.bbox) >= 0.5 {
+                            *votes
+                                .entry((g.id, g.class))
+                                .or_default()
+                                .entry((p.id, p.class))
+                                .or_default() += 1;
+                        }
+                    }
+                }
+                for (k, v) in votes {
+                    println!("   seed {seed} gt {k:?} <- {v:?}");
+                }
+            }
+        }
+        println!(
+            "{scene:22} MOTA {mota:6.3} IDF1 {idf1:.3} | GT {} FP {} FN {} IDSW {} | FN: unseen-early {} gap {} small {} large {} | FP: overlap {} none {} | boxes {}",
+            agg[0], agg[1], agg[2], agg[3], agg[4], agg[5], agg[6], agg[7], agg[8], agg[9], agg[11]
+        );
+        if scene != "clutter" {
+            sum_mota += mota;
+            sum_idf1 += idf1;
+            n += 1.0;
+        }
+    }
+    println!("mean MOTA {:.3} IDF1 {:.3}", sum_mota / n, sum_idf1 / n);
+}
+
+/// The core's config, with the overrides the environment asks for.
+fn config() -> CoreConfig {
+    let mut cfg = CoreConfig::default();
+    let var = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f32>().expect(k));
+    if let Some(v) = var("VIGIL_SHADOW") {
+        cfg.background.shadow_ratio = v;
+    }
+    if let Some(v) = var("VIGIL_TCLASS") {
+        cfg.classify.t_class = v as u32;
+    }
+    if let Some(v) = var("VIGIL_INSET") {
+        cfg.tracking.report_inset = v;
+    }
+    cfg
+}
+
+fn run(scene: &str, seed: u64) -> SceneRun {
+    let options = RenderOptions {
+        shadows: std::env::var("VIGIL_NOSHADOW").is_err(),
+        ..RenderOptions::default()
+    };
+    run_scene_with(
+        scene,
+        seed,
+        &config(),
+        &ClassifierModel::builtin(),
+        &options,
+    )
+}

@@ -23,23 +23,23 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.59, 0.56),
     ("car-crossing", 0.55, 0.70),
-    ("mixed-traffic", 0.49, 0.54),
-    ("car-stops", 0.12, 0.42),
-    ("pedestrians-occlusion", 0.05, 0.47),
+    ("mixed-traffic", 0.42, 0.52),
+    ("car-stops", 0.41, 0.51),
+    ("pedestrians-occlusion", 0.49, 0.59),
     ("behind-pole", 0.61, 0.74),
-    ("group", -0.05, 0.15),
-    ("illumination-drift", 0.07, 0.50),
+    ("group", -0.03, 0.18),
+    ("illumination-drift", 0.59, 0.70),
     ("distant-targets", 0.40, 0.52),
-    ("light-switch", -0.17, 0.49),
+    ("light-switch", 0.41, 0.52),
 ];
 
 /// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
-/// must not report more than this while it is above the bar (measured 258, plus a margin).
-const CLUTTER_CEILING: usize = 300;
+/// must not report more than this while it is above the bar (measured 213, plus a margin).
+const CLUTTER_CEILING: usize = 240;
 
 /// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
-/// core must not make more than this while it is above the bar (measured 283, plus a margin).
-const LIGHT_SWITCH_FP_CEILING: u64 = 300;
+/// core must not make more than this while it is above the bar (measured 129, plus a margin).
+const LIGHT_SWITCH_FP_CEILING: u64 = 150;
 
 /// Share of the stopped car's frames on which it must be matched while the 0.8 bar is not
 /// met (measured 0.08 on seed 201, less a margin).

@@ -148,6 +148,11 @@ pub struct RegionsConfig {
     /// Ignore zones in pixels, e.g. `[{ left = 0, top = 0, width = 320, height = 24 }]`
     /// for an on-screen clock. A PGM mask can be set as well (the daemon's `mask_file`).
     pub ignore: Vec<Rect>,
+    /// Join regions stacked one on the other (vigil mode): their columns overlap by half
+    /// the narrower one's width and the rows between them are at most this share of the
+    /// joined height. A walker whose trousers are close to the ground's grey comes out as
+    /// an upper and a lower region otherwise (0 disables).
+    pub join_gap: f32,
 }
 
 impl Default for RegionsConfig {
@@ -157,6 +162,7 @@ impl Default for RegionsConfig {
             close_iterations: 2,
             min_area: 25,
             ignore: Vec::new(),
+            join_gap: 0.25,
         }
     }
 }
@@ -374,6 +380,7 @@ impl CoreConfig {
             "regions.min_area",
             "must be at least 1 pixel",
         );
+        check(unit(r.join_gap), "regions.join_gap", "must be 0 to 1");
         for (i, z) in r.ignore.iter().enumerate() {
             check(
                 z.width > 0 && z.height > 0,

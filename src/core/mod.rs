@@ -492,6 +492,10 @@ impl Core {
             .label(&b.motion, b.width, rc.min_area, support, &mut self.regions);
         if vigil {
             self.learn_background();
+            let gap = self.config.regions.join_gap;
+            if gap > 0.0 {
+                join_stacked(&mut self.regions, gap);
+            }
         }
         let b = &self.buf;
         let frame_pixels = b.width * b.height;
@@ -826,6 +830,53 @@ impl Core {
     }
 }
 
+/// Joins motion regions stacked one on the other: a target whose middle is close to the
+/// background grey (a walker's trousers against the road) comes out as an upper and a
+/// lower region, tracked as two targets, neither with the target's box. Two regions are
+/// joined when their columns overlap by half the narrower one's width and the rows
+/// between them are at most `gap` x the joined height (at least 2), or they overlap by
+/// at most a quarter of the shorter one's height.
+fn join_stacked(regions: &mut Vec<Region>, gap: f32) {
+    let mut i = 0;
+    while i < regions.len() {
+        let mut joined = false;
+        for j in i + 1..regions.len() {
+            let (a, b) = (regions[i], regions[j]);
+            let ox = a.x1.min(b.x1) as i64 - a.x0.max(b.x0) as i64;
+            let narrow = a.width().min(b.width()) as i64;
+            if 2 * ox < narrow {
+                continue;
+            }
+            let (y0, y1) = (a.y0.min(b.y0), a.y1.max(b.y1));
+            let between = a.y0.max(b.y0) as i64 - a.y1.min(b.y1) as i64;
+            let max_gap = (gap * (y1 - y0) as f32).max(2.0) as i64;
+            let max_overlap = (a.height().min(b.height()) / 4) as i64;
+            if between > max_gap || between < -max_overlap {
+                continue;
+            }
+            let area = a.area + b.area;
+            let (wa, wb) = (a.area as f32, b.area as f32);
+            regions[i] = Region {
+                x0: a.x0.min(b.x0),
+                y0,
+                x1: a.x1.max(b.x1),
+                y1,
+                area,
+                perimeter: a.perimeter + b.perimeter,
+                cx: (a.cx * wa + b.cx * wb) / (wa + wb),
+                cy: (a.cy * wa + b.cy * wb) / (wa + wb),
+                support: a.support + b.support,
+            };
+            regions.swap_remove(j);
+            joined = true;
+            break;
+        }
+        if !joined {
+            i += 1;
+        }
+    }
+}
+
 /// Regions fewer rows high keep their shadow: a distant walker's foot and its shadow
 /// band are a pixel or two each, and cannot be told apart (chosen on seeds 101-106).
 const SHADOW_MIN_HEIGHT: usize = 16;
@@ -929,6 +980,44 @@ impl Default for Core {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn region(x0: u32, y0: u32, x1: u32, y1: u32) -> Region {
+        let area = (x1 - x0) * (y1 - y0);
+        Region {
+            x0,
+            y0,
+            x1,
+            y1,
+            area,
+            perimeter: 2 * (x1 - x0 + y1 - y0),
+            cx: (x0 + x1) as f32 / 2.0,
+            cy: (y0 + y1) as f32 / 2.0,
+            support: area / 2,
+        }
+    }
+
+    #[test]
+    fn stacked_regions_are_joined() {
+        // An upper body 10..20 x 0..30 and legs 11..19 x 33..60: 3 rows apart (under
+        // 0.25 x 60). A second walker beside them (30..40) and one far above stay apart.
+        let mut rs = vec![
+            region(10, 0, 20, 30),
+            region(30, 0, 40, 60),
+            region(11, 33, 19, 60),
+            region(12, 100, 18, 130),
+        ];
+        join_stacked(&mut rs, 0.25);
+        assert_eq!(rs.len(), 3);
+        let j = rs[0];
+        assert_eq!((j.x0, j.y0, j.x1, j.y1), (10, 0, 20, 60));
+        assert_eq!(j.area, 300 + 216);
+        assert_eq!(j.perimeter, 80 + 70);
+        assert_eq!(j.support, 150 + 108);
+        let cy = (15.0 * 300.0 + 46.5 * 216.0) / 516.0;
+        assert!((j.cy - cy).abs() < 1e-4);
+        assert!(rs.iter().any(|r| r.x0 == 30));
+        assert!(rs.iter().any(|r| r.y0 == 100));
+    }
 
     /// A 3-wide body, 18 rows high, on a background of 100, with a shadow band (80, ratio
     /// 0.8) 2 rows high and 3 columns wider on each side at its foot.

@@ -25,21 +25,21 @@ const FLOORS: [(&str, f64, f64); 10] = [
     ("car-crossing", 0.55, 0.70),
     ("mixed-traffic", 0.42, 0.52),
     ("car-stops", 0.41, 0.51),
-    ("pedestrians-occlusion", 0.49, 0.59),
+    ("pedestrians-occlusion", 0.69, 0.65),
     ("behind-pole", 0.61, 0.74),
     ("group", -0.03, 0.18),
     ("illumination-drift", 0.59, 0.70),
     ("distant-targets", 0.40, 0.52),
-    ("light-switch", 0.41, 0.52),
+    ("light-switch", 0.59, 0.55),
 ];
 
 /// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
-/// must not report more than this while it is above the bar (measured 213, plus a margin).
-const CLUTTER_CEILING: usize = 240;
+/// must not report more than this while it is above the bar (measured 204, plus a margin).
+const CLUTTER_CEILING: usize = 230;
 
 /// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
-/// core must not make more than this while it is above the bar (measured 129, plus a margin).
-const LIGHT_SWITCH_FP_CEILING: u64 = 150;
+/// core must not make more than this while it is above the bar (measured 50, plus a margin).
+const LIGHT_SWITCH_FP_CEILING: u64 = 70;
 
 /// Share of the stopped car's frames on which it must be matched while the 0.8 bar is not
 /// met (measured 0.08 on seed 201, less a margin).

@@ -242,6 +242,11 @@ pub struct TrackingConfig {
     pub min_reach_frames: u32,
     /// See `min_reach_frames` (share of the image width).
     pub min_reach: f32,
+    /// A person who stops is kept by a good match where they stand, as a stopped vehicle
+    /// is (vigil mode). Off by default: a ghost left where a walker was learnt into the
+    /// background correlates with itself and kept person tracks on nothing; a person
+    /// standing still is kept while their region has moving pixels.
+    pub park_people: bool,
 }
 
 impl Default for TrackingConfig {
@@ -261,6 +266,7 @@ impl Default for TrackingConfig {
             report_inset: 1.0,
             min_reach_frames: 12,
             min_reach: 0.02,
+            park_people: false,
         }
     }
 }

@@ -786,7 +786,9 @@ impl Core {
             // well (a parked car), is left to the background: a frozen box whose content
             // drifts from the background (light changing) would otherwise stay foreground
             // and keep a stale track alive.
-            let parked = t.motion == Motion::Stationary && t.since_good == 0;
+            let parked = t.motion == Motion::Stationary
+                && t.since_good == 0
+                && t.may_park(&self.config.tracking);
             if bc.max_freeze_frames > 0 && t.since_moving > bc.max_freeze_frames && !parked {
                 continue;
             }

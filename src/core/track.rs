@@ -357,7 +357,7 @@ impl Track {
             // to `max_still_frames`.
             let moving = region.is_some_and(|r| r.is_moving());
             self.since_moving = if moving { 0 } else { self.since_moving + 1 };
-            let parked = self.motion == Motion::Stationary && good;
+            let parked = self.motion == Motion::Stationary && good && self.may_park(tc);
             let supported = moving || parked;
             self.since_support = if supported { 0 } else { self.since_support + 1 };
         }
@@ -416,6 +416,14 @@ impl Track {
             }
             _ => None,
         }
+    }
+
+    /// True when the target may be kept by a good match where it stands once it has
+    /// stopped: a vehicle, or a person when `tracking.park_people` is set. A ghost (where a
+    /// walker was when the background learnt it) correlates with itself and held person
+    /// tracks on nothing.
+    pub fn may_park(&self, tc: &TrackingConfig) -> bool {
+        self.class == TargetClass::Vehicle || tc.park_people
     }
 
     /// True when `(x, y)` is inside the box grown by `margin` pixels.

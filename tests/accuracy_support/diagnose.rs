@@ -8,9 +8,9 @@
 //! `VIGIL_SEEDS` (default 101,102,103), `VIGIL_SCENES` (default all), `VIGIL_VERBOSE=1`
 //! (each miss of the first seed), `VIGIL_CLASSES=1` (matched predicted ids and classes per
 //! object), `VIGIL_NOSHADOW=1` (render without contact shadows), and `VIGIL_SHADOW`,
-//! `VIGIL_TCLASS`, `VIGIL_TRAVEL`, `VIGIL_STRAIGHT`, `VIGIL_INSET` to override
-//! `background.shadow_ratio`, `classify.t_class`, `classify.min_travel`,
-//! `classify.min_straightness` and `tracking.report_inset`.
+//! `VIGIL_TCLASS`, `VIGIL_TRAVEL`, `VIGIL_STRAIGHT`, `VIGIL_JOIN`, `VIGIL_INSET` to
+//! override `background.shadow_ratio`, `classify.t_class`, `classify.min_travel`,
+//! `classify.min_straightness`, `regions.join_gap` and `tracking.report_inset`.
 
 use std::collections::BTreeMap;
 
@@ -175,6 +175,9 @@ fn config() -> CoreConfig {
     }
     if let Some(v) = var("VIGIL_STRAIGHT") {
         cfg.classify.min_straightness = v;
+    }
+    if let Some(v) = var("VIGIL_JOIN") {
+        cfg.regions.join_gap = v;
     }
     if let Some(v) = var("VIGIL_INSET") {
         cfg.tracking.report_inset = v;

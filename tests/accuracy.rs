@@ -23,7 +23,7 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.59, 0.56),
     ("car-crossing", 0.55, 0.70),
-    ("mixed-traffic", 0.42, 0.52),
+    ("mixed-traffic", 0.46, 0.55),
     ("car-stops", 0.41, 0.51),
     ("pedestrians-occlusion", 0.69, 0.65),
     ("behind-pole", 0.61, 0.74),
@@ -34,8 +34,8 @@ const FLOORS: [(&str, f64, f64); 10] = [
 ];
 
 /// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
-/// must not report more than this while it is above the bar (measured 204, plus a margin).
-const CLUTTER_CEILING: usize = 230;
+/// must not report more than this while it is above the bar (measured 184, plus a margin).
+const CLUTTER_CEILING: usize = 210;
 
 /// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
 /// core must not make more than this while it is above the bar (measured 50, plus a margin).

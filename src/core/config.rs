@@ -153,6 +153,9 @@ pub struct RegionsConfig {
     /// joined height. A walker whose trousers are close to the ground's grey comes out as
     /// an upper and a lower region otherwise (0 disables).
     pub join_gap: f32,
+    /// ...and at most this many rows apart (at close range people are often one above
+    /// the other in the image; a larger gap joined them on tud-campus).
+    pub join_max_rows: u32,
 }
 
 impl Default for RegionsConfig {
@@ -163,6 +166,7 @@ impl Default for RegionsConfig {
             min_area: 25,
             ignore: Vec::new(),
             join_gap: 0.25,
+            join_max_rows: 6,
         }
     }
 }

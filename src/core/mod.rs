@@ -492,9 +492,10 @@ impl Core {
             .label(&b.motion, b.width, rc.min_area, support, &mut self.regions);
         if vigil {
             self.learn_background();
-            let gap = self.config.regions.join_gap;
+            let rc = &self.config.regions;
+            let (gap, rows) = (rc.join_gap, rc.join_max_rows);
             if gap > 0.0 {
-                join_stacked(&mut self.regions, gap);
+                join_stacked(&mut self.regions, gap, rows);
             }
         }
         let b = &self.buf;
@@ -836,9 +837,9 @@ impl Core {
 /// background grey (a walker's trousers against the road) comes out as an upper and a
 /// lower region, tracked as two targets, neither with the target's box. Two regions are
 /// joined when their columns overlap by half the narrower one's width and the rows
-/// between them are at most `gap` x the joined height (at least 2), or they overlap by
-/// at most a quarter of the shorter one's height.
-fn join_stacked(regions: &mut Vec<Region>, gap: f32) {
+/// between them are at most `gap` x the joined height and `max_rows` (at least 2), or
+/// they overlap by at most a quarter of the shorter one's height.
+fn join_stacked(regions: &mut Vec<Region>, gap: f32, max_rows: u32) {
     let mut i = 0;
     while i < regions.len() {
         let mut joined = false;
@@ -851,7 +852,7 @@ fn join_stacked(regions: &mut Vec<Region>, gap: f32) {
             }
             let (y0, y1) = (a.y0.min(b.y0), a.y1.max(b.y1));
             let between = a.y0.max(b.y0) as i64 - a.y1.min(b.y1) as i64;
-            let max_gap = (gap * (y1 - y0) as f32).max(2.0) as i64;
+            let max_gap = (gap * (y1 - y0) as f32).min(max_rows as f32).max(2.0) as i64;
             let max_overlap = (a.height().min(b.height()) / 4) as i64;
             if between > max_gap || between < -max_overlap {
                 continue;
@@ -1008,7 +1009,7 @@ mod tests {
             region(11, 33, 19, 60),
             region(12, 100, 18, 130),
         ];
-        join_stacked(&mut rs, 0.25);
+        join_stacked(&mut rs, 0.25, 6);
         assert_eq!(rs.len(), 3);
         let j = rs[0];
         assert_eq!((j.x0, j.y0, j.x1, j.y1), (10, 0, 20, 60));

@@ -111,6 +111,12 @@ pub struct BackgroundConfig {
     /// Remove a global brightness offset (the median of I - B) before thresholding, so a
     /// slow illumination change is not motion.
     pub compensate_offset: bool,
+    /// Cast shadows: a foreground pixel darker than the background by a factor between
+    /// this and 1 (I - offset in [ratio * B, B)) looks like shadow on the ground. The box
+    /// a target is tracked and reported with is that of its region's pixels that do not
+    /// (a contact shadow widens a walker's box to twice its width). Classification still
+    /// sees the whole region. 1 disables.
+    pub shadow_ratio: f32,
 }
 
 impl Default for BackgroundConfig {
@@ -123,6 +129,7 @@ impl Default for BackgroundConfig {
             freeze_tracked: true,
             max_freeze_frames: 45,
             compensate_offset: true,
+            shadow_ratio: 0.8,
         }
     }
 }
@@ -141,6 +148,14 @@ pub struct RegionsConfig {
     /// Ignore zones in pixels, e.g. `[{ left = 0, top = 0, width = 320, height = 24 }]`
     /// for an on-screen clock. A PGM mask can be set as well (the daemon's `mask_file`).
     pub ignore: Vec<Rect>,
+    /// Join regions stacked one on the other (vigil mode): their columns overlap by half
+    /// the narrower one's width and the rows between them are at most this share of the
+    /// joined height. A walker whose trousers are close to the ground's grey comes out as
+    /// an upper and a lower region otherwise (0 disables).
+    pub join_gap: f32,
+    /// ...and at most this many rows apart (at close range people are often one above
+    /// the other in the image; a larger gap joined them on tud-campus).
+    pub join_max_rows: u32,
 }
 
 impl Default for RegionsConfig {
@@ -150,6 +165,8 @@ impl Default for RegionsConfig {
             close_iterations: 2,
             min_area: 25,
             ignore: Vec::new(),
+            join_gap: 0.25,
+            join_max_rows: 6,
         }
     }
 }
@@ -229,6 +246,11 @@ pub struct TrackingConfig {
     pub min_reach_frames: u32,
     /// See `min_reach_frames` (share of the image width).
     pub min_reach: f32,
+    /// A person who stops is kept by a good match where they stand, as a stopped vehicle
+    /// is (vigil mode). Off by default: a ghost left where a walker was learnt into the
+    /// background correlates with itself and kept person tracks on nothing; a person
+    /// standing still is kept while their region has moving pixels.
+    pub park_people: bool,
 }
 
 impl Default for TrackingConfig {
@@ -248,6 +270,7 @@ impl Default for TrackingConfig {
             report_inset: 1.0,
             min_reach_frames: 12,
             min_reach: 0.02,
+            park_people: false,
         }
     }
 }
@@ -346,6 +369,11 @@ impl CoreConfig {
             "background.threshold_floor",
             "must be 0 to 255",
         );
+        check(
+            unit(b.shadow_ratio),
+            "background.shadow_ratio",
+            "must be 0 to 1",
+        );
         let r = &self.regions;
         check(
             r.open_iterations <= 8,
@@ -362,6 +390,7 @@ impl CoreConfig {
             "regions.min_area",
             "must be at least 1 pixel",
         );
+        check(unit(r.join_gap), "regions.join_gap", "must be 0 to 1");
         for (i, z) in r.ignore.iter().enumerate() {
             check(
                 z.width > 0 && z.height > 0,

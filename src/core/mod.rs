@@ -132,6 +132,13 @@ pub struct Core {
     sigma: Option<f32>,
     /// This frame's background learning rate (* 4096).
     learn_rate: i32,
+    /// This frame's brightness offset of I against B (* 256).
+    offset: i32,
+    /// Per region, the columns its cast shadow adds on the left and on the right.
+    shadows: Vec<(u16, u16)>,
+    /// Per column scratch for `body_box`.
+    body_cols: Vec<u16>,
+    body_rows: Vec<u16>,
     noise_hist: Box<[u32; 256]>,
     offset_hist: Box<[u32; 512]>,
     matches: Vec<u32>,
@@ -160,6 +167,10 @@ impl Core {
             next_id: 1,
             sigma: None,
             learn_rate: 0,
+            offset: 0,
+            shadows: Vec::new(),
+            body_cols: Vec::new(),
+            body_rows: Vec::new(),
             noise_hist: Box::new([0; 256]),
             offset_hist: Box::new([0; 512]),
             matches: Vec::new(),
@@ -319,6 +330,10 @@ impl Core {
         }
         b.background.clear();
         b.background.resize(n, 0);
+        self.body_cols.clear();
+        self.body_cols.resize(w, 0);
+        self.body_rows.clear();
+        self.body_rows.resize(w, 0);
         self.rebuild_mask();
     }
 
@@ -432,6 +447,7 @@ impl Core {
                     rate: (rate * 4096.0).round().max(1.0) as i32,
                 };
                 self.learn_rate = step.rate;
+                self.offset = step.offset;
                 difference::three_frame_foreground(
                     dc,
                     dp1,
@@ -457,6 +473,7 @@ impl Core {
         self.features.clear();
         self.classes.clear();
         self.votes.clear();
+        self.shadows.clear();
         let b = &mut self.buf;
         if !ran {
             return;
@@ -476,6 +493,11 @@ impl Core {
             .label(&b.motion, b.width, rc.min_area, support, &mut self.regions);
         if vigil {
             self.learn_background();
+            let rc = &self.config.regions;
+            let (gap, rows) = (rc.join_gap, rc.join_max_rows);
+            if gap > 0.0 {
+                join_stacked(&mut self.regions, gap, rows);
+            }
         }
         let b = &self.buf;
         let frame_pixels = b.width * b.height;
@@ -491,8 +513,40 @@ impl Core {
             self.votes
                 .push(if vigil && cut { None } else { Some(class) });
         }
+        if vigil && self.config.background.shadow_ratio < 1.0 {
+            self.find_shadows();
+        } else {
+            self.shadows.resize(self.regions.len(), (0, 0));
+        }
         self.claims.clear();
         self.claims.resize(self.regions.len(), 0);
+    }
+
+    /// The columns each region's cast shadow adds to its box (vigil mode;
+    /// `background.shadow_ratio`). Only the reported box leaves them out: tracking,
+    /// gating and classification see the whole region.
+    fn find_shadows(&mut self) {
+        let b = &self.buf;
+        let shadow = ShadowTest {
+            ratio: (self.config.background.shadow_ratio * 256.0) as i32,
+            offset: self.offset,
+        };
+        for r in &self.regions {
+            let trim = body_box(
+                r,
+                &b.scur,
+                &b.background,
+                &b.motion,
+                b.width,
+                shadow,
+                &mut self.body_cols,
+                &mut self.body_rows,
+            )
+            .map_or((0, 0), |(x0, _, x1, _)| {
+                ((x0 - r.x0) as u16, (r.x1 - x1) as u16)
+            });
+            self.shadows.push(trim);
+        }
     }
 
     /// The background learns this frame (vigil mode; Collins et al. 2000): not where
@@ -558,6 +612,9 @@ impl Core {
             let class_of = m.region.filter(|_| !shared).and_then(|r| self.votes[r]);
             let region = m.region.map(|r| self.regions[r]);
             let ev = self.tracks[i].apply(planes, m, region, shared, class_of, &tc, vigil);
+            if let Some(r) = m.region.filter(|_| !shared) {
+                self.tracks[i].shadow = self.shadows[r];
+            }
             let t = &self.tracks[i];
             if t.reported {
                 for kind in ev.into_iter().flatten() {
@@ -644,6 +701,7 @@ impl Core {
                 let j = j as usize;
                 let mut p = p;
                 p.extend(self.regions[j], self.features[j], self.votes[j]);
+                p.shadow = self.shadows[j];
                 self.claims[j] = 1;
                 self.next_potentials.push(p);
             }
@@ -651,12 +709,9 @@ impl Core {
         // Unmatched free regions are new potential targets.
         for j in 0..self.regions.len() {
             if self.claims[j] == 0 {
-                self.next_potentials.push(Potential::new(
-                    self.regions[j],
-                    self.features[j],
-                    self.votes[j],
-                    seq,
-                ));
+                let mut p = Potential::new(self.regions[j], self.features[j], self.votes[j], seq);
+                p.shadow = self.shadows[j];
+                self.next_potentials.push(p);
             }
         }
         std::mem::swap(&mut self.potentials, &mut self.next_potentials);
@@ -697,6 +752,7 @@ impl Core {
             crop,
             template,
         );
+        t.shadow = p.shadow;
         let vigil = self.config.mode == Mode::Vigil;
         if vigil && self.config.background.smooth {
             t.report_inset = self.config.tracking.report_inset;
@@ -732,7 +788,9 @@ impl Core {
             // well (a parked car), is left to the background: a frozen box whose content
             // drifts from the background (light changing) would otherwise stay foreground
             // and keep a stale track alive.
-            let parked = t.motion == Motion::Stationary && t.since_good == 0;
+            let parked = t.motion == Motion::Stationary
+                && t.since_good == 0
+                && t.may_park(&self.config.tracking);
             if bc.max_freeze_frames > 0 && t.since_moving > bc.max_freeze_frames && !parked {
                 continue;
             }
@@ -776,6 +834,129 @@ impl Core {
     }
 }
 
+/// Joins motion regions stacked one on the other: a target whose middle is close to the
+/// background grey (a walker's trousers against the road) comes out as an upper and a
+/// lower region, tracked as two targets, neither with the target's box. Two regions are
+/// joined when their columns overlap by half the narrower one's width and the rows
+/// between them are at most `gap` x the joined height and `max_rows` (at least 2), or
+/// they overlap by at most a quarter of the shorter one's height.
+fn join_stacked(regions: &mut Vec<Region>, gap: f32, max_rows: u32) {
+    let mut i = 0;
+    while i < regions.len() {
+        let mut joined = false;
+        for j in i + 1..regions.len() {
+            let (a, b) = (regions[i], regions[j]);
+            let ox = a.x1.min(b.x1) as i64 - a.x0.max(b.x0) as i64;
+            let narrow = a.width().min(b.width()) as i64;
+            if 2 * ox < narrow {
+                continue;
+            }
+            let (y0, y1) = (a.y0.min(b.y0), a.y1.max(b.y1));
+            let between = a.y0.max(b.y0) as i64 - a.y1.min(b.y1) as i64;
+            let max_gap = (gap * (y1 - y0) as f32).min(max_rows as f32).max(2.0) as i64;
+            let max_overlap = (a.height().min(b.height()) / 4) as i64;
+            if between > max_gap || between < -max_overlap {
+                continue;
+            }
+            let area = a.area + b.area;
+            let (wa, wb) = (a.area as f32, b.area as f32);
+            regions[i] = Region {
+                x0: a.x0.min(b.x0),
+                y0,
+                x1: a.x1.max(b.x1),
+                y1,
+                area,
+                perimeter: a.perimeter + b.perimeter,
+                cx: (a.cx * wa + b.cx * wb) / (wa + wb),
+                cy: (a.cy * wa + b.cy * wb) / (wa + wb),
+                support: a.support + b.support,
+            };
+            regions.swap_remove(j);
+            joined = true;
+            break;
+        }
+        if !joined {
+            i += 1;
+        }
+    }
+}
+
+/// Regions fewer rows high keep their shadow: a distant walker's foot and its shadow
+/// band are a pixel or two each, and cannot be told apart (chosen on seeds 101-106).
+const SHADOW_MIN_HEIGHT: usize = 16;
+
+/// Which foreground pixels look like cast shadow: `I - offset` in `[ratio * B, B)`
+/// (fixed point: `ratio` and `offset` * 256, B 8.8).
+#[derive(Debug, Clone, Copy)]
+struct ShadowTest {
+    ratio: i32,
+    offset: i32,
+}
+
+impl ShadowTest {
+    fn is_shadow(&self, cur: u8, bg: u16) -> bool {
+        let i = (i32::from(cur) << 8) - self.offset;
+        let b = i32::from(bg);
+        i < b && i * 256 >= self.ratio * b
+    }
+}
+
+/// `r`'s box `(x0, y0, x1, y1)` less its cast shadow: a contact shadow lies on the
+/// ground at the target's foot, a band wider than the target and a few pixels high. Side
+/// columns are trimmed while their foreground lies in the bottom third of the box only
+/// and holds fewer than 2 pixels that are not shadow. A dark target's body, which may
+/// pass the ratio test, reaches higher, so it stays. `None` when nothing is trimmed.
+/// `fg` and `body` are scratch, at least the image's width long.
+#[allow(clippy::too_many_arguments)]
+fn body_box(
+    r: &Region,
+    cur: &[u8],
+    bg: &[u16],
+    motion: &[u8],
+    width: usize,
+    shadow: ShadowTest,
+    fg: &mut [u16],
+    body: &mut [u16],
+) -> Option<(u32, u32, u32, u32)> {
+    let (x0, x1) = (r.x0 as usize, r.x1 as usize);
+    let (y0, y1) = (r.y0 as usize, r.y1 as usize);
+    let (w, h) = (x1 - x0, y1 - y0);
+    if h < SHADOW_MIN_HEIGHT {
+        return None;
+    }
+    // Per column: the topmost foreground row in fg[..w] (h when none), the pixels that
+    // are not shadow in body[..w].
+    fg[..w].fill(h as u16);
+    body[..w].fill(0);
+    for y in y0..y1 {
+        let row = y * width;
+        for x in x0..x1 {
+            let i = row + x;
+            if motion[i] != 0 {
+                let c = x - x0;
+                fg[c] = fg[c].min((y - y0) as u16);
+                body[c] += u16::from(!shadow.is_shadow(cur[i], bg[i]));
+            }
+        }
+    }
+    let foot = (2 * h / 3) as u16;
+    let shadow_col = |c: usize| fg[c] >= foot && body[c] < 2;
+    let left = (0..w).find(|&c| !shadow_col(c))?;
+    let right = (0..w).rev().find(|&c| !shadow_col(c))? + 1;
+    if left == 0 && right == w {
+        return None;
+    }
+    // A trimmed side keeps one shadow column: the reported box is inset by the smoothing
+    // halo, which the trimmed side no longer has.
+    let (left, right) = (left.saturating_sub(1), (right + 1).min(w));
+    Some((
+        (x0 + left) as u32,
+        y0 as u32,
+        (x0 + right) as u32,
+        y1 as u32,
+    ))
+}
+
 /// The track as a reported [`Target`], reusing a spare target's trajectory buffer.
 fn snapshot(spare: &mut Vec<Target>, t: &Track) -> Target {
     let mut target = spare.pop().unwrap_or_else(|| Target {
@@ -797,5 +978,131 @@ fn snapshot(spare: &mut Vec<Target>, t: &Track) -> Target {
 impl Default for Core {
     fn default() -> Self {
         Core::new(CoreConfig::default(), ClassifierModel::builtin())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn region(x0: u32, y0: u32, x1: u32, y1: u32) -> Region {
+        let area = (x1 - x0) * (y1 - y0);
+        Region {
+            x0,
+            y0,
+            x1,
+            y1,
+            area,
+            perimeter: 2 * (x1 - x0 + y1 - y0),
+            cx: (x0 + x1) as f32 / 2.0,
+            cy: (y0 + y1) as f32 / 2.0,
+            support: area / 2,
+        }
+    }
+
+    #[test]
+    fn stacked_regions_are_joined() {
+        // An upper body 10..20 x 0..30 and legs 11..19 x 33..60: 3 rows apart (under
+        // 0.25 x 60). A second walker beside them (30..40) and one far above stay apart.
+        let mut rs = vec![
+            region(10, 0, 20, 30),
+            region(30, 0, 40, 60),
+            region(11, 33, 19, 60),
+            region(12, 100, 18, 130),
+        ];
+        join_stacked(&mut rs, 0.25, 6);
+        assert_eq!(rs.len(), 3);
+        let j = rs[0];
+        assert_eq!((j.x0, j.y0, j.x1, j.y1), (10, 0, 20, 60));
+        assert_eq!(j.area, 300 + 216);
+        assert_eq!(j.perimeter, 80 + 70);
+        assert_eq!(j.support, 150 + 108);
+        let cy = (15.0 * 300.0 + 46.5 * 216.0) / 516.0;
+        assert!((j.cy - cy).abs() < 1e-4);
+        assert!(rs.iter().any(|r| r.x0 == 30));
+        assert!(rs.iter().any(|r| r.y0 == 100));
+    }
+
+    /// A 3-wide body, 18 rows high, on a background of 100, with a shadow band (80, ratio
+    /// 0.8) 2 rows high and 3 columns wider on each side at its foot.
+    #[test]
+    fn body_box_leaves_out_the_shadow_band() {
+        let (w, h) = (12usize, 20usize);
+        let mut cur = vec![100u8; w * h];
+        let mut motion = vec![0u8; w * h];
+        for y in 1..19 {
+            for x in 5..8 {
+                cur[y * w + x] = 30;
+                motion[y * w + x] = 1;
+            }
+        }
+        for y in 17..19 {
+            for x in 2..11 {
+                if !(5..8).contains(&x) {
+                    cur[y * w + x] = 82;
+                    motion[y * w + x] = 1;
+                }
+            }
+        }
+        let bg = vec![100u16 << 8; w * h];
+        let r = Region {
+            x0: 2,
+            y0: 1,
+            x1: 11,
+            y1: 19,
+            area: 0,
+            perimeter: 0,
+            cx: 0.0,
+            cy: 0.0,
+            support: 0,
+        };
+        let shadow = ShadowTest {
+            ratio: (0.8 * 256.0) as i32,
+            offset: 0,
+        };
+        let (mut a, mut b) = (vec![0u16; w], vec![0u16; w]);
+        // Trimmed to the body, keeping one shadow column each side (for the halo inset).
+        let got = body_box(&r, &cur, &bg, &motion, w, shadow, &mut a, &mut b);
+        assert_eq!(got, Some((4, 1, 9, 19)));
+        // A darker band (ratio 0.6) is not shadow: the box stays.
+        for y in 17..19 {
+            for x in [2, 3, 4, 8, 9, 10] {
+                cur[y * w + x] = 60;
+            }
+        }
+        assert_eq!(
+            body_box(&r, &cur, &bg, &motion, w, shadow, &mut a, &mut b),
+            None
+        );
+    }
+
+    /// A dark body (ratio 0.85 to the background, so every pixel passes the ratio test)
+    /// is tall in every column: nothing is trimmed.
+    #[test]
+    fn dark_body_is_not_shadow() {
+        let (w, h) = (8usize, 20usize);
+        let cur = vec![85u8; w * h];
+        let motion = vec![1u8; w * h];
+        let bg = vec![100u16 << 8; w * h];
+        let r = Region {
+            x0: 0,
+            y0: 0,
+            x1: 8,
+            y1: 20,
+            area: 160,
+            perimeter: 56,
+            cx: 4.0,
+            cy: 10.0,
+            support: 0,
+        };
+        let shadow = ShadowTest {
+            ratio: (0.8 * 256.0) as i32,
+            offset: 0,
+        };
+        let (mut a, mut b) = (vec![0u16; w], vec![0u16; w]);
+        assert_eq!(
+            body_box(&r, &cur, &bg, &motion, w, shadow, &mut a, &mut b),
+            None
+        );
     }
 }

@@ -118,6 +118,9 @@ pub struct Track {
     pub reach: f32,
     /// Frames tracked since the track was made.
     pub tracked: u32,
+    /// Columns of the last matched region that are its cast shadow, left and right: the
+    /// reported box leaves them out.
+    pub shadow: (u16, u16),
 }
 
 fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
@@ -257,6 +260,7 @@ impl Track {
             origin: bbox.centre(),
             reach: 0.0,
             tracked: 0,
+            shadow: (0, 0),
         };
         track.push_trajectory();
         track
@@ -353,7 +357,7 @@ impl Track {
             // to `max_still_frames`.
             let moving = region.is_some_and(|r| r.is_moving());
             self.since_moving = if moving { 0 } else { self.since_moving + 1 };
-            let parked = self.motion == Motion::Stationary && good;
+            let parked = self.motion == Motion::Stationary && good && self.may_park(tc);
             let supported = moving || parked;
             self.since_support = if supported { 0 } else { self.since_support + 1 };
         }
@@ -414,6 +418,14 @@ impl Track {
         }
     }
 
+    /// True when the target may be kept by a good match where it stands once it has
+    /// stopped: a vehicle, or a person when `tracking.park_people` is set. A ghost (where a
+    /// walker was when the background learnt it) correlates with itself and held person
+    /// tracks on nothing.
+    pub fn may_park(&self, tc: &TrackingConfig) -> bool {
+        self.class == TargetClass::Vehicle || tc.park_people
+    }
+
     /// True when `(x, y)` is inside the box grown by `margin` pixels.
     pub fn contains(&self, x: f32, y: f32, margin: f32) -> bool {
         let b = &self.bbox;
@@ -456,9 +468,12 @@ impl Track {
     /// (a target leaving the image is seen only in part).
     pub fn reported_box(&self) -> FBox {
         let b = &self.bbox;
+        // Never more than a third of the box to each side's shadow.
+        let sl = f32::from(self.shadow.0).min(b.width / 3.0);
+        let sr = f32::from(self.shadow.1).min(b.width / 3.0);
         let k = self.report_inset.min(0.25 * b.width).min(0.25 * b.height);
-        let (mut x0, mut y0) = (b.left + k, b.top + k);
-        let (mut x1, mut y1) = (b.left + b.width - k, b.top + b.height - k);
+        let (mut x0, mut y0) = (b.left + sl + k, b.top + k);
+        let (mut x1, mut y1) = (b.left + b.width - sr - k, b.top + b.height - k);
         let (w, h) = self.image_size;
         if w > 0.0 && h > 0.0 {
             x0 = x0.clamp(0.0, w - 1.0);

@@ -81,7 +81,17 @@ fn check_probe(device: &str, format: &str, fps: u32, frames: u64) -> f64 {
     assert_eq!(g["kind"], "v4l2");
     let c = &r["capture"];
     assert_eq!(c["frames"], frames, "{device} {format}: {r:#}");
-    assert_eq!(c["corrupt"], 0, "{device} {format}: {r:#}");
+    // v4l2loopback may hand out one buffer nobody wrote when the stream starts (bytesused =
+    // the whole buffer, no JPEG in it): the first frame only, which vigil rightly skips.
+    let unwritten_first = device == LOOPBACK
+        && c["corrupt"] == 1
+        && c["errors"][0]
+            .as_str()
+            .is_some_and(|e| e.starts_with("frame 0:") && e.contains("no end-of-image"));
+    assert!(
+        c["corrupt"] == 0 || unwritten_first,
+        "{device} {format}: {r:#}"
+    );
     let measured = c["measured_fps"].as_f64().expect("a measured rate");
     println!(
         "probe {device} {format}: granted {}x{} at {} fps, measured {measured:.2} fps, {} gaps, \
@@ -454,31 +464,26 @@ fn eval_known(pred: &std::path::Path) -> Value {
     serde_json::from_slice(&out.stdout).expect("eval prints JSON")
 }
 
-/// The rate the known clip is played at: below the clip's own 15 fps, because the guest's
-/// emulated CPU (10-30x slower than the host) decodes and tracks slower than a camera box;
-/// the core sees the same frames at any rate.
-const KNOWN_FPS: u32 = 10;
+/// The rates the known clip is played at, raw and as MJPG: far below the clip's own 15 fps,
+/// because the guest's emulated CPU (10-30x slower than the host) decodes and tracks slower
+/// than a camera box; the core sees the same frames at any rate.
+const KNOWN_FPS_RAW: u32 = 5;
+const KNOWN_FPS_MJPG: u32 = 3;
 
 /// The known clip (a synthetic scene with ground truth, 320x240, made at 15 fps) played into the
 /// loopback in `format`: the daemon's `--mot` log, renumbered from capture sequence to clip
 /// frame, must score within 0.1 MOTA of `vigil replay` on the clip itself.
-fn check_known_clip(port: u16, format: &str, file: &str) {
+fn check_known_clip(port: u16, format: &str, file: &str, fps: u32) {
     let known = env_path("VIGIL_VM_KNOWN");
     // Looped (LOOPS 0) with the first frame held: the daemon is stopped before the feeder,
     // as a camera outlives the daemon, and the frames after the first play are ignored.
-    let mut feeder = Feeder::spawn(
-        format,
-        &known.join(file),
-        (320, 240),
-        KNOWN_FPS,
-        &["0", "1"],
-    );
+    let mut feeder = Feeder::spawn(format, &known.join(file), (320, 240), fps, &["0", "1"]);
     let log = out_dir().join(format!("known-{format}.mot"));
     let d = Daemon::start_with(
         &format!("known-{format}"),
         port,
         &format!(
-            "input = \"{LOOPBACK}\"\nformat = \"{format}\"\nwidth = 320\nheight = 240\nfps = {KNOWN_FPS}"
+            "input = \"{LOOPBACK}\"\nformat = \"{format}\"\nwidth = 320\nheight = 240\nfps = {fps}"
         ),
         // The deep queue absorbs the emulated guest's scheduling hiccups (see above).
         "[capture]\nqueue = 64",
@@ -508,7 +513,8 @@ fn check_known_clip(port: u16, format: &str, file: &str) {
     let clip_frames = 450;
     // The daemon's frame_seq of the clip's last frame, and a little more for the queue.
     let last = f0 + (first_seq - s0) + clip_frames - 1;
-    let s = d.wait_status("the whole clip", Duration::from_secs(120), |s| {
+    let play = Duration::from_secs(clip_frames / u64::from(fps) + 60);
+    let s = d.wait_status("the whole clip", play, |s| {
         s["frame_seq"].as_u64() > Some(last + 15)
     });
     assert_eq!(
@@ -566,8 +572,8 @@ fn check_known_clip(port: u16, format: &str, file: &str) {
 #[test]
 #[ignore = "needs vivid and v4l2loopback: run `make test-v4l2`"]
 fn known_clip_scores_as_replay_through_the_loopback() {
-    check_known_clip(18150, "YUYV", "clip.yuyv");
-    check_known_clip(18151, "MJPG", "clip.mjpg");
+    check_known_clip(18150, "YUYV", "clip.yuyv", KNOWN_FPS_RAW);
+    check_known_clip(18151, "MJPG", "clip.mjpg", KNOWN_FPS_MJPG);
 }
 
 fn v4l2_ctl(device: &str, control: &str) {

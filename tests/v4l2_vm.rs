@@ -792,6 +792,15 @@ fn service_status() -> Option<Value> {
         .ok()
 }
 
+/// Polls the service's API until its source streams, for at most `START`.
+fn wait_service_streaming(failure: &str) {
+    let start = Instant::now();
+    while service_status().is_none_or(|s| s["source"]["state"] != "streaming") {
+        assert!(start.elapsed() < START, "{failure}");
+        std::thread::sleep(Duration::from_millis(200));
+    }
+}
+
 /// The unit file as shipped, installed the way README's "Running vigil as a service" says,
 /// on vivid: `systemctl start` returns once vigil has sent READY=1, stop is clean, and a hung
 /// pipeline (the whole process stopped with SIGSTOP, so no WATCHDOG=1 comes) is killed and
@@ -840,14 +849,7 @@ fn service_runs_under_systemd() {
         started.as_secs_f64(),
         status["source"]["state"]
     );
-    let start = Instant::now();
-    while service_status().is_none_or(|s| s["source"]["state"] != "streaming") {
-        assert!(
-            start.elapsed() < START,
-            "vivid never streamed under the service"
-        );
-        std::thread::sleep(Duration::from_millis(200));
-    }
+    wait_service_streaming("vivid never streamed under the service");
     // Fed by the pipeline: no watchdog kill over three periods.
     std::thread::sleep(Duration::from_secs(12));
     assert_eq!(unit_property("NRestarts"), "0");
@@ -882,14 +884,7 @@ fn service_runs_under_systemd() {
         journal.contains("Watchdog timeout"),
         "systemd says why it restarted it:\n{journal}"
     );
-    let start = Instant::now();
-    while service_status().is_none_or(|s| s["source"]["state"] != "streaming") {
-        assert!(
-            start.elapsed() < START,
-            "the restarted service never streamed"
-        );
-        std::thread::sleep(Duration::from_millis(200));
-    }
+    wait_service_streaming("the restarted service never streamed");
     println!(
         "hung pipeline: watchdog restart {:.1} s after SIGSTOP (WatchdogSec=4, RestartSec=2), \
          streaming again as pid {new_pid}",

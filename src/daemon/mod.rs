@@ -79,18 +79,16 @@ impl Daemon {
         let (frames_tx, frames_rx) = crossbeam_channel::bounded(config.capture.queue);
         let (status_tx, status_rx) = crossbeam_channel::bounded(capture::STATUS_QUEUE);
         let (control_tx, control_rx) = crossbeam_channel::bounded(pipeline::CONTROL_QUEUE);
-        let (track_sender, track_log) = match track_log {
+        let (track_sender, track_writer) = match track_log {
             Some(log) => {
-                let (tx, handle) =
-                    log.spawn(Arc::clone(&shared))
-                        .map_err(|source| DaemonError::Thread {
-                            what: "track log",
-                            source,
-                        })?;
-                (Some(tx), Some(handle))
+                let (tx, writer) = log.connect(Arc::clone(&shared));
+                (Some(tx), Some(writer))
             }
             None => (None, None),
         };
+        let track_log = track_writer
+            .map(|w| spawn("vigil-tracklog", "track log", move || w.run()))
+            .transpose()?;
         let capture = capture::Capture {
             factory,
             frames: frames_tx,
@@ -100,13 +98,7 @@ impl Daemon {
             config: config.capture.clone(),
             stop: Arc::clone(&stop),
         };
-        let capture = std::thread::Builder::new()
-            .name("vigil-capture".into())
-            .spawn(move || capture.run())
-            .map_err(|source| DaemonError::Thread {
-                what: "capture",
-                source,
-            })?;
+        let capture = spawn("vigil-capture", "capture", move || capture.run())?;
         let pipeline = pipeline::Pipeline::new(
             core,
             pipeline::Inputs {
@@ -119,13 +111,7 @@ impl Daemon {
             Arc::clone(&stop),
             track_sender,
         );
-        let pipeline = std::thread::Builder::new()
-            .name("vigil-pipeline".into())
-            .spawn(move || pipeline.run())
-            .map_err(|source| DaemonError::Thread {
-                what: "pipeline",
-                source,
-            })?;
+        let pipeline = spawn("vigil-pipeline", "pipeline", move || pipeline.run())?;
         Ok(Daemon {
             shared,
             control: control_tx,
@@ -169,6 +155,18 @@ impl Daemon {
         }
         clean
     }
+}
+
+/// Starts a named daemon thread.
+fn spawn(
+    name: &str,
+    what: &'static str,
+    f: impl FnOnce() + Send + 'static,
+) -> Result<JoinHandle<()>, DaemonError> {
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(f)
+        .map_err(|source| DaemonError::Thread { what, source })
 }
 
 impl Drop for Daemon {

@@ -11,7 +11,6 @@ use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::thread::JoinHandle;
 
 use crossbeam_channel::{Receiver, Sender, TrySendError};
 
@@ -44,16 +43,14 @@ impl TrackLog {
         })
     }
 
-    /// Starts the writer thread; it ends (with the file flushed) when every sender is gone.
-    pub fn spawn(self, shared: Arc<Shared>) -> io::Result<(TrackSender, JoinHandle<()>)> {
+    /// Splits the log into the pipeline's sending end and the writer, which runs on a
+    /// thread of its own and ends (with the file flushed) when every sender is gone.
+    pub fn connect(self, shared: Arc<Shared>) -> (TrackSender, TrackWriter) {
         let (tx, rx) = crossbeam_channel::bounded(TRACK_LOG_QUEUE);
-        let handle = std::thread::Builder::new()
-            .name("vigil-tracklog".into())
-            .spawn(move || self.run(&rx))?;
-        Ok((TrackSender { tx, shared }, handle))
+        (TrackSender { tx, shared }, TrackWriter { log: self, rx })
     }
 
-    fn run(mut self, rx: &Receiver<TrackRecord>) {
+    fn drain(mut self, rx: &Receiver<TrackRecord>) {
         let mut text = String::new();
         let mut failed = false;
         while let Ok(record) = rx.recv() {
@@ -77,6 +74,19 @@ impl TrackLog {
         if let Err(e) = self.out.flush() {
             tracing::error!(path = %self.path.display(), error = %e, "track log: final flush failed");
         }
+    }
+}
+
+/// The writing end of the track log.
+pub struct TrackWriter {
+    log: TrackLog,
+    rx: Receiver<TrackRecord>,
+}
+
+impl TrackWriter {
+    /// Writes until every sender is gone, then flushes.
+    pub fn run(self) {
+        self.log.drain(&self.rx);
     }
 }
 

@@ -5,7 +5,8 @@
 //! overlap an object and those on nothing (ghosts, clutter). Matching is greedy per frame,
 //! so the split is approximate; the totals are `vigil::eval`'s.
 //!
-//! `VIGIL_SEEDS` (default 101,102,103), `VIGIL_SCENES` (default all), `VIGIL_VERBOSE=1`
+//! `VIGIL_SEEDS` (default 101,102,103), `VIGIL_SCENES` (default all), `VIGIL_EARLY=1` (each
+//! object's first frame and first matched frame, first seed), `VIGIL_VERBOSE=1`
 //! (each miss of the first seed), `VIGIL_CLASSES=1` (matched predicted ids and classes per
 //! object), `VIGIL_NOSHADOW=1` (render without contact shadows), and `VIGIL_SHADOW`,
 //! `VIGIL_TCLASS`, `VIGIL_TRAVEL`, `VIGIL_STRAIGHT`, `VIGIL_JOIN`, `VIGIL_INSET` to
@@ -128,7 +129,22 @@ pub fn diagnose() {
                     }
                 }
             }
-            let _ = first_gt;
+            if std::env::var("VIGIL_EARLY").is_ok() && seed == seeds[0] {
+                for (id, &f0) in &first_gt {
+                    let f1 = first_pred.get(id).copied();
+                    let at = |f: u64| r.gt.iter().find(|g| g.id == *id && g.frame == f);
+                    let g0 = at(f0).unwrap();
+                    let g1 = f1.and_then(at);
+                    println!(
+                        "  early gt{id} class {} first f{f0} {:?} vis {:.2} -> matched {:?} {:?}",
+                        g0.class,
+                        g0.bbox,
+                        g0.visibility,
+                        f1,
+                        g1.map(|g| (g.bbox, g.visibility))
+                    );
+                }
+            }
             if std::env::var("VIGIL_CLASSES").is_ok() {
                 let mut votes: BTreeMap<(u64, u32), BTreeMap<(u64, u32), u32>> = BTreeMap::new();
                 for g in &r.gt {

@@ -22,14 +22,14 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// while it is below the bar: the measured value less 0.03.
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.59, 0.56),
-    ("car-crossing", 0.55, 0.70),
+    ("car-crossing", 0.64, 0.77),
     ("mixed-traffic", 0.46, 0.55),
-    ("car-stops", 0.41, 0.51),
+    ("car-stops", 0.74, 0.72),
     ("pedestrians-occlusion", 0.69, 0.65),
     ("behind-pole", 0.61, 0.74),
     ("group", -0.03, 0.18),
     ("illumination-drift", 0.59, 0.70),
-    ("distant-targets", 0.40, 0.52),
+    ("distant-targets", 0.45, 0.51),
     ("light-switch", 0.59, 0.55),
 ];
 
@@ -41,9 +41,8 @@ const CLUTTER_CEILING: usize = 210;
 /// core must not make more than this while it is above the bar (measured 50, plus a margin).
 const LIGHT_SWITCH_FP_CEILING: u64 = 70;
 
-/// Share of the stopped car's frames on which it must be matched while the 0.8 bar is not
-/// met (measured 0.08 on seed 201, less a margin).
-const STOPPED_CAR_FLOOR: f64 = 0.05;
+/// The bar: the stopped car is matched (IoU 0.5) on at least this share of its frames.
+const STOPPED_CAR_BAR: f64 = 0.8;
 
 fn runs(scene: &str) -> Vec<SceneRun> {
     HELD_OUT
@@ -182,17 +181,14 @@ fn stopped_car_keeps_its_id() {
             })
             .count();
         assert_eq!(ids.len(), 1, "the car was tracked under ids {ids:?}");
-        // The bar: the car is matched (IoU 0.5) on 80 % of its frames. Not met yet on the
-        // scene where the pedestrian crosses in front of the waiting car (their regions
-        // merge): held to the measured share (8 %, seed 201) less a margin until it is.
         let share = covered as f64 / car.len() as f64;
         println!(
-            "car-stops: the car is matched on {covered} of {} frames ({share:.2}; bar 0.80, floor {STOPPED_CAR_FLOOR})",
+            "car-stops: the car is matched on {covered} of {} frames ({share:.2}; bar {STOPPED_CAR_BAR})",
             car.len()
         );
         assert!(
-            share >= STOPPED_CAR_FLOOR,
-            "the car is tracked on {covered} of {} frames",
+            share >= STOPPED_CAR_BAR,
+            "the car is matched on {covered} of {} frames",
             car.len()
         );
     }

@@ -189,6 +189,11 @@ pub struct ClassifyConfig {
     /// Least straightness (distance from the start over path length, 0-1) of a potential
     /// target when it is classified: swaying foliage goes back and forth (vigil mode only).
     pub min_straightness: f32,
+    /// A motion region cut by the left or right image border (a target entering or
+    /// leaving) votes vehicle when its visible height over width is below this: the cut
+    /// only narrows a region, so one already this wide for its height is no person. Other
+    /// cut regions do not vote (vigil mode only; 0 disables).
+    pub entry_vehicle_aspect: f32,
 }
 
 impl Default for ClassifyConfig {
@@ -198,6 +203,7 @@ impl Default for ClassifyConfig {
             gate: 0.08,
             min_travel: 0.02,
             min_straightness: 0.4,
+            entry_vehicle_aspect: 0.75,
         }
     }
 }
@@ -454,6 +460,12 @@ impl CoreConfig {
             unit(self.classify.min_straightness),
             "classify.min_straightness",
             "must be 0 to 1",
+        );
+        let a = self.classify.entry_vehicle_aspect;
+        check(
+            a.is_finite() && (0.0..=2.0).contains(&a),
+            "classify.entry_vehicle_aspect",
+            "must be 0 to 2 (height over width; 0 disables)",
         );
         check(
             unit(t.min_reach),

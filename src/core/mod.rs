@@ -502,16 +502,18 @@ impl Core {
         let b = &self.buf;
         let frame_pixels = b.width * b.height;
         let (w, h) = (b.width as u32, b.height as u32);
+        let entry_aspect = self.config.classify.entry_vehicle_aspect;
         for r in &self.regions {
             let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), frame_pixels);
             let class = self.model.classify(&f);
             self.features.push(f);
             self.classes.push(class);
-            // A region cut by the image border has the shape of neither class (a car half
-            // in view stands like a person): in vigil mode it does not vote.
-            let cut = r.x0 == 0 || r.y0 == 0 || r.x1 >= w || r.y1 >= h;
-            self.votes
-                .push(if vigil && cut { None } else { Some(class) });
+            let vote = if vigil {
+                border_vote(r, &f, class, (w, h), entry_aspect)
+            } else {
+                Some(class)
+            };
+            self.votes.push(vote);
         }
         if vigil && self.config.background.shadow_ratio < 1.0 {
             self.find_shadows();
@@ -840,6 +842,27 @@ impl Core {
 /// joined when their columns overlap by half the narrower one's width and the rows
 /// between them are at most `gap` x the joined height and `max_rows` (at least 2), or
 /// they overlap by at most a quarter of the shorter one's height.
+/// The vote of a region's ID(x) in vigil mode. A region cut by the image border has the
+/// shape of neither class (a car half in view stands like a person) and does not vote,
+/// unless a side cut has left it too wide for a person (`classify.entry_vehicle_aspect`):
+/// the cut only narrows a region, so a car entering votes before it is wholly in view.
+fn border_vote(
+    r: &Region,
+    f: &Features,
+    class: TargetClass,
+    (w, h): (u32, u32),
+    entry_aspect: f32,
+) -> Option<TargetClass> {
+    let side_cut = r.x0 == 0 || r.x1 >= w;
+    if !side_cut && r.y0 > 0 && r.y1 < h {
+        Some(class)
+    } else if side_cut && f.aspect < entry_aspect && class != TargetClass::Other {
+        Some(TargetClass::Vehicle)
+    } else {
+        None
+    }
+}
+
 fn join_stacked(regions: &mut Vec<Region>, gap: f32, max_rows: u32) {
     let mut i = 0;
     while i < regions.len() {
@@ -998,6 +1021,32 @@ mod tests {
             cy: (y0 + y1) as f32 / 2.0,
             support: area / 2,
         }
+    }
+
+    #[test]
+    fn border_cut_regions_vote_only_when_too_wide_for_a_person() {
+        let size = (320, 240);
+        let vote = |r: Region, class| {
+            let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), 320 * 240);
+            border_vote(&r, &f, class, size, 0.75)
+        };
+        use TargetClass::{Human, Other, Vehicle};
+        // Wholly in view: its own class.
+        assert_eq!(vote(region(10, 10, 20, 40), Human), Some(Human));
+        // Half a car at the left border, 40 wide and 20 tall: a vehicle, whatever ID(x).
+        assert_eq!(vote(region(0, 100, 40, 120), Human), Some(Vehicle));
+        assert_eq!(vote(region(280, 100, 320, 120), Vehicle), Some(Vehicle));
+        // A walker's edge at the border, taller than wide: no vote.
+        assert_eq!(vote(region(0, 100, 8, 130), Human), None);
+        // Wide but clutter to ID(x) (a swaying branch at the border): no vote.
+        assert_eq!(vote(region(0, 100, 40, 120), Other), None);
+        // Cut at the top or bottom: the cut shortens it, so wide proves nothing.
+        assert_eq!(vote(region(100, 0, 140, 20), Human), None);
+        assert_eq!(vote(region(100, 220, 140, 240), Vehicle), None);
+        // 0 disables the rule.
+        let r = region(0, 100, 40, 120);
+        let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), 320 * 240);
+        assert_eq!(border_vote(&r, &f, Human, size, 0.0), None);
     }
 
     #[test]

@@ -22,20 +22,20 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// while it is below the bar: the measured value less 0.03.
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.59, 0.56),
-    ("car-crossing", 0.64, 0.77),
+    ("car-crossing", 0.62, 0.75),
     ("mixed-traffic", 0.46, 0.55),
     ("car-stops", 0.74, 0.72),
     ("pedestrians-occlusion", 0.69, 0.65),
     ("behind-pole", 0.61, 0.74),
     ("group", -0.03, 0.18),
     ("illumination-drift", 0.59, 0.70),
-    ("distant-targets", 0.45, 0.51),
+    ("distant-targets", 0.47, 0.53),
     ("light-switch", 0.59, 0.55),
 ];
 
 /// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
-/// must not report more than this while it is above the bar (measured 184, plus a margin).
-const CLUTTER_CEILING: usize = 210;
+/// must not report more than this while it is above the bar (measured 36, plus a margin).
+const CLUTTER_CEILING: usize = 50;
 
 /// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
 /// core must not make more than this while it is above the bar (measured 50, plus a margin).

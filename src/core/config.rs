@@ -194,6 +194,10 @@ pub struct ClassifyConfig {
     /// only narrows a region, so one already this wide for its height is no person. Other
     /// cut regions do not vote (vigil mode only; 0 disables).
     pub entry_vehicle_aspect: f32,
+    /// A potential target whose motion region grows or shrinks by more than this factor
+    /// from one frame to the next is another object now (two merged, or one split off):
+    /// its class histogram, age and travel start again (vigil mode only; 0 disables).
+    pub max_area_change: f32,
 }
 
 impl Default for ClassifyConfig {
@@ -204,6 +208,7 @@ impl Default for ClassifyConfig {
             min_travel: 0.02,
             min_straightness: 0.4,
             entry_vehicle_aspect: 0.75,
+            max_area_change: 2.0,
         }
     }
 }
@@ -466,6 +471,12 @@ impl CoreConfig {
             a.is_finite() && (0.0..=2.0).contains(&a),
             "classify.entry_vehicle_aspect",
             "must be 0 to 2 (height over width; 0 disables)",
+        );
+        let m = self.classify.max_area_change;
+        check(
+            m == 0.0 || (m.is_finite() && m > 1.0),
+            "classify.max_area_change",
+            "must be above 1 (a factor), or 0 to disable",
         );
         check(
             unit(t.min_reach),

@@ -86,8 +86,24 @@ impl Potential {
         }
     }
 
-    /// The potential target persisted into `region`.
-    pub fn extend(&mut self, region: Region, features: Features, class: Option<TargetClass>) {
+    /// The potential target persisted into `region`. When the region's area changed by
+    /// more than `max_area_change` times (either way; 0 disables), it is another object
+    /// now (two merged, or one split off), and its history starts again from this region:
+    /// otherwise a person standing still is promoted, and given the merged box, the moment
+    /// a passing car's region swallows it (its centroid jumps, so it seems to travel).
+    pub fn extend(
+        &mut self,
+        region: Region,
+        features: Features,
+        class: Option<TargetClass>,
+        max_area_change: f32,
+        seq: u64,
+    ) {
+        let ratio = region.area.max(1) as f32 / self.region.area.max(1) as f32;
+        if max_area_change > 0.0 && (ratio > max_area_change || ratio * max_area_change < 1.0) {
+            *self = Potential::new(region, features, class, seq);
+            return;
+        }
         self.velocity = (region.cx - self.region.cx, region.cy - self.region.cy);
         self.path += self.velocity.0.hypot(self.velocity.1);
         self.region = region;
@@ -154,6 +170,40 @@ mod tests {
         assert_eq!(histogram_peak(&[1, 3, 0]), (TargetClass::Vehicle, 0.75));
         assert_eq!(histogram_peak(&[0, 0, 2]).0, TargetClass::Other);
         assert_eq!(histogram_peak(&[2, 2, 0]).0, TargetClass::Human);
+    }
+
+    fn region(x0: u32, x1: u32) -> Region {
+        let area = (x1 - x0) * 20;
+        Region {
+            x0,
+            y0: 0,
+            x1,
+            y1: 20,
+            area,
+            perimeter: 2 * (x1 - x0 + 20),
+            cx: (x0 + x1) as f32 / 2.0,
+            cy: 10.0,
+            support: area,
+        }
+    }
+
+    #[test]
+    fn a_merge_starts_the_history_again() {
+        let f = Features::default();
+        let human = Some(TargetClass::Human);
+        let mut p = Potential::new(region(0, 10), f, human, 1);
+        p.extend(region(1, 11), f, human, 2.0, 2);
+        assert_eq!((p.age, p.hist, p.first_seq), (2, [2, 0, 0], 1));
+        assert!(p.travel > 0.9);
+        // A passing car swallows the region: 10 wide to 30, three times the area.
+        p.extend(region(1, 31), f, Some(TargetClass::Vehicle), 2.0, 3);
+        assert_eq!((p.age, p.hist, p.first_seq), (1, [0, 1, 0], 3));
+        assert_eq!((p.travel, p.path), (0.0, 0.0));
+        // Twice the area is still the same object; 0 disables the rule.
+        let mut q = Potential::new(region(0, 10), f, human, 1);
+        q.extend(region(0, 20), f, human, 2.0, 2);
+        q.extend(region(0, 60), f, human, 0.0, 3);
+        assert_eq!((q.age, q.first_seq), (3, 1));
     }
 
     #[test]

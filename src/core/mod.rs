@@ -695,6 +695,7 @@ impl Core {
         let min_travel = if vigil { cc.min_travel * w } else { 0.0 };
         let t_class = cc.t_class;
         let min_straightness = cc.min_straightness;
+        let max_area_change = if vigil { cc.max_area_change } else { 0.0 };
         self.next_potentials.clear();
         // Matched potential targets persist; unmatched ones were transient and are dropped.
         for (i, p) in self.potentials.drain(..).enumerate() {
@@ -702,7 +703,13 @@ impl Core {
             if j != u32::MAX {
                 let j = j as usize;
                 let mut p = p;
-                p.extend(self.regions[j], self.features[j], self.votes[j]);
+                p.extend(
+                    self.regions[j],
+                    self.features[j],
+                    self.votes[j],
+                    max_area_change,
+                    seq,
+                );
                 p.shadow = self.shadows[j];
                 self.claims[j] = 1;
                 self.next_potentials.push(p);

@@ -196,6 +196,45 @@ pub fn background_offset(
     row_step: usize,
     hist: &mut [u32; 512],
 ) -> f32 {
+    // Four partial histograms, so neighbouring pixels of the same difference (most of a
+    // frame) do not wait on each other's increment; counts are integers, so the sum is
+    // the reference's histogram exactly.
+    let mut part = [[0u32; 512]; 4];
+    for (c, b) in cur
+        .chunks_exact(width)
+        .zip(bg.chunks_exact(width))
+        .step_by(row_step.max(1))
+    {
+        let (c4, b4) = (c.chunks_exact(4), b.chunks_exact(4));
+        for (&a, &bb) in c4.remainder().iter().zip(b4.remainder()) {
+            part[0][offset_bin(a, bb)] += 1;
+        }
+        for (a, bb) in c4.zip(b4) {
+            for k in 0..4 {
+                part[k][offset_bin(a[k], bb[k])] += 1;
+            }
+        }
+    }
+    for (v, h) in hist.iter_mut().enumerate() {
+        *h = part[0][v] + part[1][v] + part[2][v] + part[3][v];
+    }
+    histogram_signed_median(hist)
+}
+
+/// The bin of `I - B` (rounded to grey levels) in [`background_offset`]'s histogram.
+#[inline(always)]
+fn offset_bin(a: u8, bb: u16) -> usize {
+    (i32::from(a) - ((i32::from(bb) + 128) >> 8) + 256) as usize
+}
+
+/// [`background_offset`] with one histogram, pixel by pixel: the reference.
+pub fn background_offset_reference(
+    cur: &[u8],
+    bg: &[u16],
+    width: usize,
+    row_step: usize,
+    hist: &mut [u32; 512],
+) -> f32 {
     hist.fill(0);
     for (c, b) in cur
         .chunks_exact(width)
@@ -524,6 +563,26 @@ mod tests {
         let bg: Vec<u16> = [100u16; 5].iter().map(|v| v << 8).collect();
         let mut h = [0u32; 512];
         assert_eq!(background_offset(&cur, &bg, 5, 1, &mut h), 11.0);
+    }
+
+    proptest::proptest! {
+        /// The four-histogram offset is the reference's, histogram and median, at any
+        /// width (not a multiple of 4 too) and row step.
+        #[test]
+        fn offset_matches_reference(
+            w in 1usize..60,
+            h in 1usize..20,
+            step in 1usize..10,
+            px in proptest::collection::vec(0u8..=255, 1200),
+            bg in proptest::collection::vec(0u16..=u16::MAX, 1200),
+        ) {
+            let n = w * h;
+            let (mut h1, mut h2) = ([7u32; 512], [3u32; 512]);
+            let fast = background_offset(&px[..n], &bg[..n], w, step, &mut h1);
+            let reference = background_offset_reference(&px[..n], &bg[..n], w, step, &mut h2);
+            proptest::prop_assert_eq!(fast.to_bits(), reference.to_bits());
+            proptest::prop_assert_eq!(h1, h2);
+        }
     }
 }
 

@@ -136,9 +136,6 @@ pub struct Core {
     offset: i32,
     /// Per region, the columns its cast shadow adds on the left and on the right.
     shadows: Vec<(u16, u16)>,
-    /// Per column scratch for `body_box`.
-    body_cols: Vec<u16>,
-    body_rows: Vec<u16>,
     noise_hist: Box<[u32; 256]>,
     offset_hist: Box<[u32; 512]>,
     matches: Vec<u32>,
@@ -169,8 +166,6 @@ impl Core {
             learn_rate: 0,
             offset: 0,
             shadows: Vec::new(),
-            body_cols: Vec::new(),
-            body_rows: Vec::new(),
             noise_hist: Box::new([0; 256]),
             offset_hist: Box::new([0; 512]),
             matches: Vec::new(),
@@ -330,10 +325,6 @@ impl Core {
         }
         b.background.clear();
         b.background.resize(n, 0);
-        self.body_cols.clear();
-        self.body_cols.resize(w, 0);
-        self.body_rows.clear();
-        self.body_rows.resize(w, 0);
         self.rebuild_mask();
     }
 
@@ -532,19 +523,10 @@ impl Core {
             offset: self.offset,
         };
         for r in &self.regions {
-            let trim = body_box(
-                r,
-                &b.scur,
-                &b.background,
-                &b.motion,
-                b.width,
-                shadow,
-                &mut self.body_cols,
-                &mut self.body_rows,
-            )
-            .map_or((0, 0), |(x0, _, x1, _)| {
-                ((x0 - r.x0) as u16, (r.x1 - x1) as u16)
-            });
+            let trim = body_box(r, &b.scur, &b.background, &b.motion, b.width, shadow)
+                .map_or((0, 0), |(x0, _, x1, _)| {
+                    ((x0 - r.x0) as u16, (r.x1 - x1) as u16)
+                });
             self.shadows.push(trim);
         }
     }
@@ -906,8 +888,10 @@ impl ShadowTest {
 /// columns are trimmed while their foreground lies in the bottom third of the box only
 /// and holds fewer than 2 pixels that are not shadow. A dark target's body, which may
 /// pass the ratio test, reaches higher, so it stays. `None` when nothing is trimmed.
-/// `fg` and `body` are scratch, at least the image's width long.
-#[allow(clippy::too_many_arguments)]
+///
+/// Each column's test depends on that column alone, so only the columns from each side
+/// up to the first that is not shadow are visited (mostly one a side), and a column stops
+/// at its first pixel that decides it; [`body_box_reference`] scans the whole box.
 fn body_box(
     r: &Region,
     cur: &[u8],
@@ -915,8 +899,6 @@ fn body_box(
     motion: &[u8],
     width: usize,
     shadow: ShadowTest,
-    fg: &mut [u16],
-    body: &mut [u16],
 ) -> Option<(u32, u32, u32, u32)> {
     let (x0, x1) = (r.x0 as usize, r.x1 as usize);
     let (y0, y1) = (r.y0 as usize, r.y1 as usize);
@@ -924,10 +906,74 @@ fn body_box(
     if h < SHADOW_MIN_HEIGHT {
         return None;
     }
-    // Per column: the topmost foreground row in fg[..w] (h when none), the pixels that
-    // are not shadow in body[..w].
-    fg[..w].fill(h as u16);
-    body[..w].fill(0);
+    let foot = 2 * h / 3;
+    let shadow_col = |c: usize| {
+        let mut body = 0u32;
+        for dy in 0..h {
+            let i = (y0 + dy) * width + x0 + c;
+            if motion[i] != 0 {
+                // Foreground above the bottom third: the body.
+                if dy < foot {
+                    return false;
+                }
+                body += u32::from(!shadow.is_shadow(cur[i], bg[i]));
+                if body >= 2 {
+                    return false;
+                }
+            }
+        }
+        true
+    };
+    let left = (0..w).find(|&c| !shadow_col(c))?;
+    let right = (left..w).rev().find(|&c| !shadow_col(c))? + 1;
+    trimmed_box(x0, y0, y1, w, left, right)
+}
+
+/// The box of columns `left..right` of the `w` columns from `x0`, keeping one trimmed
+/// column a side; `None` when nothing is trimmed.
+fn trimmed_box(
+    x0: usize,
+    y0: usize,
+    y1: usize,
+    w: usize,
+    left: usize,
+    right: usize,
+) -> Option<(u32, u32, u32, u32)> {
+    if left == 0 && right == w {
+        return None;
+    }
+    // A trimmed side keeps one shadow column: the reported box is inset by the smoothing
+    // halo, which the trimmed side no longer has.
+    let (left, right) = (left.saturating_sub(1), (right + 1).min(w));
+    Some((
+        (x0 + left) as u32,
+        y0 as u32,
+        (x0 + right) as u32,
+        y1 as u32,
+    ))
+}
+
+/// [`body_box`] by a scan of the whole box, per column the topmost foreground row and the
+/// pixels that are not shadow: the reference.
+#[cfg(test)]
+fn body_box_reference(
+    r: &Region,
+    cur: &[u8],
+    bg: &[u16],
+    motion: &[u8],
+    width: usize,
+    shadow: ShadowTest,
+) -> Option<(u32, u32, u32, u32)> {
+    let (x0, x1) = (r.x0 as usize, r.x1 as usize);
+    let (y0, y1) = (r.y0 as usize, r.y1 as usize);
+    let (w, h) = (x1 - x0, y1 - y0);
+    if h < SHADOW_MIN_HEIGHT {
+        return None;
+    }
+    // Per column: the topmost foreground row in fg (h when none), the pixels that are not
+    // shadow in body.
+    let mut fg = vec![h as u16; w];
+    let mut body = vec![0u16; w];
     for y in y0..y1 {
         let row = y * width;
         for x in x0..x1 {
@@ -943,18 +989,7 @@ fn body_box(
     let shadow_col = |c: usize| fg[c] >= foot && body[c] < 2;
     let left = (0..w).find(|&c| !shadow_col(c))?;
     let right = (0..w).rev().find(|&c| !shadow_col(c))? + 1;
-    if left == 0 && right == w {
-        return None;
-    }
-    // A trimmed side keeps one shadow column: the reported box is inset by the smoothing
-    // halo, which the trimmed side no longer has.
-    let (left, right) = (left.saturating_sub(1), (right + 1).min(w));
-    Some((
-        (x0 + left) as u32,
-        y0 as u32,
-        (x0 + right) as u32,
-        y1 as u32,
-    ))
+    trimmed_box(x0, y0, y1, w, left, right)
 }
 
 /// The track as a reported [`Target`], reusing a spare target's trajectory buffer.
@@ -1060,9 +1095,8 @@ mod tests {
             ratio: (0.8 * 256.0) as i32,
             offset: 0,
         };
-        let (mut a, mut b) = (vec![0u16; w], vec![0u16; w]);
         // Trimmed to the body, keeping one shadow column each side (for the halo inset).
-        let got = body_box(&r, &cur, &bg, &motion, w, shadow, &mut a, &mut b);
+        let got = body_box(&r, &cur, &bg, &motion, w, shadow);
         assert_eq!(got, Some((4, 1, 9, 19)));
         // A darker band (ratio 0.6) is not shadow: the box stays.
         for y in 17..19 {
@@ -1070,10 +1104,7 @@ mod tests {
                 cur[y * w + x] = 60;
             }
         }
-        assert_eq!(
-            body_box(&r, &cur, &bg, &motion, w, shadow, &mut a, &mut b),
-            None
-        );
+        assert_eq!(body_box(&r, &cur, &bg, &motion, w, shadow), None);
     }
 
     /// A dark body (ratio 0.85 to the background, so every pixel passes the ratio test)
@@ -1099,10 +1130,51 @@ mod tests {
             ratio: (0.8 * 256.0) as i32,
             offset: 0,
         };
-        let (mut a, mut b) = (vec![0u16; w], vec![0u16; w]);
-        assert_eq!(
-            body_box(&r, &cur, &bg, &motion, w, shadow, &mut a, &mut b),
-            None
-        );
+        assert_eq!(body_box(&r, &cur, &bg, &motion, w, shadow), None);
+    }
+
+    proptest::proptest! {
+        /// The column-by-column shadow trim is the whole-box scan's, on regions whose
+        /// columns have foreground from random rows down, shadow and body pixels mixed.
+        #[test]
+        fn body_box_matches_reference(
+            w in 1usize..24,
+            h in 1usize..40,
+            tops in proptest::collection::vec(0usize..48, 24),
+            bits in proptest::collection::vec(proptest::bool::weighted(0.8), 24 * 40),
+            kinds in proptest::collection::vec(0u8..4, 24 * 40),
+            offset in -600i32..600,
+        ) {
+            // The region is the image less a one-pixel margin.
+            let (iw, ih) = (w + 2, h + 2);
+            let mut cur = vec![0u8; iw * ih];
+            let mut motion = vec![0u8; iw * ih];
+            let bg = vec![100u16 << 8; iw * ih];
+            for y in 0..h {
+                for x in 0..w {
+                    let i = (y + 1) * iw + x + 1;
+                    let k = y * w + x;
+                    motion[i] = u8::from(y >= tops[x] && bits[k]);
+                    // Shadow (0.9 B), too dark (0.5 B), brighter, or the background.
+                    cur[i] = [90, 50, 140, 100][usize::from(kinds[k])];
+                }
+            }
+            let r = Region {
+                x0: 1,
+                y0: 1,
+                x1: (w + 1) as u32,
+                y1: (h + 1) as u32,
+                area: 0,
+                perimeter: 0,
+                cx: 0.0,
+                cy: 0.0,
+                support: 0,
+            };
+            let shadow = ShadowTest { ratio: (0.8 * 256.0) as i32, offset };
+            proptest::prop_assert_eq!(
+                body_box(&r, &cur, &bg, &motion, iw, shadow),
+                body_box_reference(&r, &cur, &bg, &motion, iw, shadow)
+            );
+        }
     }
 }

@@ -1151,10 +1151,10 @@ mod tests {
             let mut motion = vec![0u8; iw * ih];
             let bg = vec![100u16 << 8; iw * ih];
             for y in 0..h {
-                for x in 0..w {
+                for (x, &top) in tops[..w].iter().enumerate() {
                     let i = (y + 1) * iw + x + 1;
                     let k = y * w + x;
-                    motion[i] = u8::from(y >= tops[x] && bits[k]);
+                    motion[i] = u8::from(y >= top && bits[k]);
                     // Shadow (0.9 B), too dark (0.5 B), brighter, or the background.
                     cur[i] = [90, 50, 140, 100][usize::from(kinds[k])];
                 }

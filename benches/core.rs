@@ -57,6 +57,16 @@ fn scene(w: usize, h: usize) -> Vec<Frame> {
         .collect()
 }
 
+/// CPU time of the calling thread so far (ns): the first field of Linux's
+/// `/proc/thread-self/schedstat`. It is brought up to date at each tick, so a sample of
+/// many frames is exact to a few milliseconds.
+fn thread_cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .expect("/proc/thread-self/schedstat (Linux) gives the thread's CPU time")
+}
+
 fn model() -> ClassifierModel {
     ClassifierModel::from_toml_str(
         r#"
@@ -110,6 +120,20 @@ fn bench_core(c: &mut Criterion) {
                     let out = core.process(&frames[i % frames.len()], &clock).unwrap();
                     i += 1;
                     out.targets.len()
+                })
+            });
+            // The same, timed by this thread's CPU time (the scheduler's own count), so
+            // the time other work on the machine takes the CPU away is not counted: on a
+            // shared machine this is the steadier A/B measure.
+            group.bench_function(BenchmarkId::new("cpu", &size), |b| {
+                b.iter_custom(|iters| {
+                    let start = thread_cpu_ns();
+                    for _ in 0..iters {
+                        let out = core.process(&frames[i % frames.len()], &clock).unwrap();
+                        std::hint::black_box(out.targets.len());
+                        i += 1;
+                    }
+                    Duration::from_nanos(thread_cpu_ns() - start)
                 })
             });
             type Pick = fn(&StageTimes) -> u64;

@@ -142,6 +142,8 @@ pub struct Core {
     nearest: Vec<u32>,
     spare_targets: Vec<Target>,
     spare_templates: Vec<template::Template>,
+    /// Scratch for the template searches of each track.
+    searcher: Box<template::Searcher>,
     output: CoreOutput,
 }
 
@@ -172,6 +174,7 @@ impl Core {
             nearest: Vec::new(),
             spare_targets: Vec::new(),
             spare_templates: Vec::new(),
+            searcher: Box::default(),
             output: CoreOutput::default(),
         }
     }
@@ -574,7 +577,14 @@ impl Core {
         // occlusion) is known to be shared before either uses it for its box.
         let mut i = 0;
         while i < self.tracks.len() {
-            let m = track::best_match(&self.tracks[i], self.planes(), &self.regions, &tc, vigil);
+            let planes = Planes {
+                image: &self.buf.cur,
+                motion: &self.buf.motion,
+                width: self.buf.width,
+                height: self.buf.height,
+            };
+            let t = &self.tracks[i];
+            let m = track::best_match(t, planes, &self.regions, &tc, vigil, &mut self.searcher);
             if let Some(r) = m.region {
                 self.claims[r] = self.claims[r].saturating_add(1);
             }

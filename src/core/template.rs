@@ -162,45 +162,10 @@ impl Template {
         radius: u32,
         level: simd::Level,
     ) -> (f32, i32, i32) {
-        let coarse = (self.step as i32 / 2).max(1);
-        let Some(samples) = Samples::of(self, coarse as usize) else {
-            return self.search_reference(p, left, top, radius);
-        };
-        let reach = radius as i32 * self.step as i32;
-        let row = &mut Gathered::new();
-        let mut best = (f32::NEG_INFINITY, left, top);
-        let mut dy = -reach;
-        while dy <= reach {
-            let mut dx = -reach;
-            while dx <= reach {
-                let lanes = (((reach - dx) / coarse + 1) as usize).min(MAX_LANES);
-                let (x, y) = (left + dx, top + dy);
-                let job = (&samples, x, y, coarse, lanes);
-                let scores = self.score_lanes(p, job, row, level);
-                for (k, &s) in scores[..lanes].iter().enumerate() {
-                    if s > best.0 {
-                        best = (s, x + k as i32 * coarse, y);
-                    }
-                }
-                dx += coarse * lanes as i32;
-            }
-            dy += coarse;
-        }
-        if coarse > 1 {
-            // The eight neighbours, a row of three positions at a time (the centre, already
-            // scored, is skipped), in the reference's order.
-            let (_, bx, by) = best;
-            for dy in -1..=1 {
-                let job = (&samples, bx - 1, by + dy, 1, 3);
-                let scores = self.score_lanes(p, job, row, level);
-                for (k, dx) in (-1..=1).enumerate() {
-                    if (dx != 0 || dy != 0) && scores[k] > best.0 {
-                        best = (scores[k], bx + dx, by + dy);
-                    }
-                }
-            }
-        }
-        best
+        let mut searcher = Searcher::new();
+        searcher
+            .begin_with(self, p, level)
+            .search(left, top, radius)
     }
 
     /// [`Template::search`] by one [`Template::score`] per position: the reference.
@@ -304,6 +269,177 @@ impl Template {
     }
 }
 
+/// Scratch for the searches of one template in one image (a track's candidate regions,
+/// R_n(0) and its predicted position, whose windows overlap): the template's weighted
+/// samples, the image rows gathered for them, and the score of every position already
+/// scored. A position's score depends on the template, the image and the position only
+/// (every lane and the reference agree bit for bit), so a score found in the table is
+/// the one scoring again would give, and every search keeps the reference's result.
+pub struct Searcher {
+    samples: Samples,
+    gathered: Gathered,
+    memo: Memo,
+}
+
+impl Default for Searcher {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Searcher {
+    pub fn new() -> Self {
+        Searcher {
+            samples: Samples::empty(),
+            gathered: Gathered::new(),
+            memo: Memo::new(),
+        }
+    }
+
+    /// Starts the searches of `t` in `p`: what the last template cached is forgotten.
+    pub fn begin<'a>(&'a mut self, t: &'a Template, p: Planes<'a>) -> Search<'a> {
+        self.begin_with(t, p, simd::best())
+    }
+
+    fn begin_with<'a>(
+        &'a mut self,
+        t: &'a Template,
+        p: Planes<'a>,
+        level: simd::Level,
+    ) -> Search<'a> {
+        let coarse = (t.step as i32 / 2).max(1);
+        let fast = self.samples.fill(t, coarse as usize);
+        self.gathered.reset();
+        self.memo.reset();
+        Search {
+            t,
+            p,
+            s: self,
+            level,
+            fast,
+            coarse,
+        }
+    }
+}
+
+/// Searches of one template in one image, sharing a [`Searcher`]'s scratch.
+pub struct Search<'a> {
+    t: &'a Template,
+    p: Planes<'a>,
+    s: &'a mut Searcher,
+    level: simd::Level,
+    /// The template fits the lane kernel (else every search is the reference's).
+    fast: bool,
+    coarse: i32,
+}
+
+impl Search<'_> {
+    /// [`Template::search`] from `(left, top)`.
+    pub fn search(&mut self, left: i32, top: i32, radius: u32) -> (f32, i32, i32) {
+        if !self.fast {
+            return self.t.search_reference(self.p, left, top, radius);
+        }
+        let coarse = self.coarse;
+        let reach = radius as i32 * self.t.step as i32;
+        let mut best = (f32::NEG_INFINITY, left, top);
+        let mut dy = -reach;
+        while dy <= reach {
+            let mut dx = -reach;
+            while dx <= reach {
+                let lanes = (((reach - dx) / coarse + 1) as usize).min(MAX_LANES);
+                let (x, y) = (left + dx, top + dy);
+                let scores = self.lane_scores(x, y, coarse, lanes);
+                for (k, &s) in scores[..lanes].iter().enumerate() {
+                    if s > best.0 {
+                        best = (s, x + k as i32 * coarse, y);
+                    }
+                }
+                dx += coarse * lanes as i32;
+            }
+            dy += coarse;
+        }
+        if coarse > 1 {
+            // The eight neighbours, a row of three positions at a time (the centre, already
+            // scored, is skipped), in the reference's order.
+            let (_, bx, by) = best;
+            for dy in -1..=1 {
+                let scores = self.lane_scores(bx - 1, by + dy, 1, 3);
+                for (k, dx) in (-1..=1).enumerate() {
+                    if (dx != 0 || dy != 0) && scores[k] > best.0 {
+                        best = (scores[k], bx + dx, by + dy);
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// Scores of the `lanes` positions `(left + k * stride, top)`: those in the table from
+    /// it, the span from the first to the last that is not by one lane job.
+    fn lane_scores(&mut self, left: i32, top: i32, stride: i32, lanes: usize) -> [f32; MAX_LANES] {
+        let mut out = [0f32; MAX_LANES];
+        let mut todo: Option<(usize, usize)> = None;
+        for (k, o) in out[..lanes].iter_mut().enumerate() {
+            match self.s.memo.get(left + k as i32 * stride, top) {
+                Some(s) => *o = s,
+                None => todo = Some((todo.map_or(k, |t| t.0), k)),
+            }
+        }
+        if let Some((a, b)) = todo {
+            let x = left + a as i32 * stride;
+            let job = (&self.s.samples, x, top, stride, b - a + 1);
+            let scores = self
+                .t
+                .score_lanes(self.p, job, &mut self.s.gathered, self.level);
+            for k in a..=b {
+                out[k] = scores[k - a];
+                self.s.memo.put(left + k as i32 * stride, top, out[k]);
+            }
+        }
+        out
+    }
+}
+
+/// Side of [`Memo`]'s direct-mapped table (positions 32 apart share a slot).
+const MEMO_SIDE: usize = 32;
+
+/// Scores by position, direct-mapped: a slot holds the last position stored in it, so a
+/// clash only costs scoring again. Entries of an older generation are empty.
+struct Memo {
+    generation: u32,
+    slots: [(u32, i32, i32, f32); MEMO_SIDE * MEMO_SIDE],
+}
+
+impl Memo {
+    fn new() -> Self {
+        Memo {
+            generation: 1,
+            slots: [(0, 0, 0, 0.0); MEMO_SIDE * MEMO_SIDE],
+        }
+    }
+
+    fn reset(&mut self) {
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.slots.fill((0, 0, 0, 0.0));
+            self.generation = 1;
+        }
+    }
+
+    fn slot(x: i32, y: i32) -> usize {
+        (y as u32 as usize % MEMO_SIDE) * MEMO_SIDE + x as u32 as usize % MEMO_SIDE
+    }
+
+    fn get(&self, x: i32, y: i32) -> Option<f32> {
+        let (g, sx, sy, score) = self.slots[Self::slot(x, y)];
+        (g == self.generation && sx == x && sy == y).then_some(score)
+    }
+
+    fn put(&mut self, x: i32, y: i32, score: f32) {
+        self.slots[Self::slot(x, y)] = (self.generation, x, y, score);
+    }
+}
+
 /// Most positions of a search row [`Template::search`] scores at once.
 const MAX_LANES: usize = 16;
 /// Most samples [`Samples`] holds (on the stack); bigger templates use the reference.
@@ -334,6 +470,11 @@ impl Gathered {
             cache: [0; CACHE_ROWS * CACHE_ROW_BYTES],
             tags: [0; CACHE_ROWS],
         }
+    }
+
+    /// Forgets the rows gathered (for another template or image).
+    fn reset(&mut self) {
+        self.tags.fill(0);
     }
 
     /// Image row `y` (`row`) gathered from `left` by `layout`.
@@ -471,17 +612,25 @@ struct Samples {
 }
 
 impl Samples {
-    fn of(t: &Template, coarse: usize) -> Option<Self> {
-        if (t.cols * t.rows) as usize > MAX_SAMPLES || t.rows as usize > MAX_ROWS || coarse > 64 {
-            return None;
-        }
-        let mut s = Samples {
+    fn empty() -> Self {
+        Samples {
             list: [Sample::default(); MAX_SAMPLES],
             row_start: [0; MAX_ROWS + 1],
             coarse: Layout::new(1, 1, 1, &[]),
             fine: Layout::new(1, 1, 1, &[]),
             totals: (0.0, 0.0, 0.0),
-        };
+        }
+    }
+
+    /// Takes `t`'s samples for a coarse step of `coarse` pixels; false when the template
+    /// is too big for the lane kernel.
+    fn fill(&mut self, t: &Template, coarse: usize) -> bool {
+        if (t.cols * t.rows) as usize > MAX_SAMPLES || t.rows as usize > MAX_ROWS || coarse > 64 {
+            return false;
+        }
+        let s = self;
+        s.row_start[0] = 0;
+        s.totals = (0.0, 0.0, 0.0);
         let mut n = 0;
         let cols = t.cols as usize;
         for j in 0..t.rows as usize {
@@ -510,7 +659,7 @@ impl Samples {
             s.totals.1 += sample.wt;
             s.totals.2 += sample.wtt;
         }
-        Some(s)
+        true
     }
 
     fn row(&self, j: usize) -> &[Sample] {
@@ -762,6 +911,49 @@ mod tests {
                 let fast = t.search_with(p, left + shift, top, radius, level);
                 proptest::prop_assert_eq!(fast.0.to_bits(), reference.0.to_bits(), "{:?}", level);
                 proptest::prop_assert_eq!((fast.1, fast.2), (reference.1, reference.2));
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// Searches sharing one [`Searcher`] (their windows overlapping, apart, or the
+        /// same) each give the reference's score and position bit for bit, and the scratch
+        /// of a template searched before does not leak into the next one's.
+        #[test]
+        fn shared_searches_match_reference(
+            w in 8usize..48,
+            h in 8usize..60,
+            px in proptest::collection::vec(0u8..=255, 48 * 60),
+            mot in proptest::collection::vec(proptest::bool::weighted(0.7), 48 * 60),
+            bw in 1u32..40,
+            bh in 1u32..50,
+            left in -8i32..48,
+            top in -8i32..60,
+            max_side in 4u32..12,
+            radius in 0u32..4,
+            alpha in 0.0f32..1.0,
+            starts in proptest::collection::vec((-6i32..6, -6i32..6), 1..5),
+        ) {
+            let image: Vec<u8> = px[..w * h].to_vec();
+            let motion: Vec<u8> = mot[..w * h].iter().map(|&m| u8::from(m)).collect();
+            let p = Planes { image: &image, motion: &motion, width: w, height: h };
+            let mut t = Template::default();
+            t.train(p, left, top, bw, bh, max_side, Crop::default());
+            t.update(p, left + 1, top - 1, alpha, Crop::default());
+            // A second template (another track) searched with the same scratch after.
+            let mut t2 = Template::default();
+            t2.train(p, left + 3, top + 2, bh.min(40), bw.min(50), max_side + 2, Crop::default());
+            let mut searcher = Searcher::new();
+            for level in simd::all() {
+                for tpl in [&t, &t2, &t] {
+                    let mut search = searcher.begin_with(tpl, p, level);
+                    for &(dx, dy) in &starts {
+                        let fast = search.search(left + dx, top + dy, radius);
+                        let reference = tpl.search_reference(p, left + dx, top + dy, radius);
+                        proptest::prop_assert_eq!(fast.0.to_bits(), reference.0.to_bits());
+                        proptest::prop_assert_eq!((fast.1, fast.2), (reference.1, reference.2));
+                    }
+                }
             }
         }
     }

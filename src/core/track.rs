@@ -4,7 +4,7 @@
 use super::config::TrackingConfig;
 use super::consistency::{Potential, class_slot, histogram_peak};
 use super::regions::Region;
-use super::template::{Crop, Planes, Template};
+use super::template::{Crop, Planes, Searcher, Template};
 use super::types::{BBox, EventKind, Motion, Point, TRAJECTORY_LEN, Target, TargetClass};
 
 /// The best match of a track's template on this frame.
@@ -140,8 +140,12 @@ pub fn best_match(
     regions: &[Region],
     tc: &TrackingConfig,
     vigil: bool,
+    searcher: &mut Searcher,
 ) -> Match {
     let tpl = &t.template;
+    // One scratch for the searches below: their windows overlap, and a position scored
+    // by one is not scored again.
+    let mut search = searcher.begin(tpl, p);
     let (cx, cy) = t.bbox.centre();
     let (vx, vy) = if vigil { t.velocity } else { (0.0, 0.0) };
     let (px, py) = (cx + vx, cy + vy);
@@ -159,7 +163,7 @@ pub fn best_match(
         let rc = FBox::of_region(r).centre();
         let left = (rc.0 - tpl.width as f32 / 2.0).round() as i32;
         let top = (rc.1 - tpl.height as f32 / 2.0).round() as i32;
-        let (s, l, tp) = tpl.search(p, left, top, tc.search_radius);
+        let (s, l, tp) = search.search(left, top, tc.search_radius);
         if s > best_region.score {
             best_region = Match {
                 score: s,
@@ -169,7 +173,7 @@ pub fn best_match(
             };
         }
     }
-    let (s0, l0, t0) = tpl.search(p, t.tpl_left, t.tpl_top, tc.search_radius);
+    let (s0, l0, t0) = search.search(t.tpl_left, t.tpl_top, tc.search_radius);
     let mut r0 = Match {
         score: s0,
         left: l0,
@@ -177,8 +181,7 @@ pub fn best_match(
         region: None,
     };
     if vigil && speed > 0.5 {
-        let (s, l, tp) = tpl.search(
-            p,
+        let (s, l, tp) = search.search(
             t.tpl_left + vx.round() as i32,
             t.tpl_top + vy.round() as i32,
             tc.search_radius,

@@ -592,42 +592,56 @@ mod tests {
 /// `rows` is scratch.
 pub fn box_smooth(src: &[u8], dst: &mut [u8], width: usize, rows: &mut Vec<u16>) {
     // Every element of `rows` is written before it is read: it is only sized here.
-    if rows.len() != src.len() {
+    if rows.len() != 3 * width {
         rows.clear();
-        rows.resize(src.len(), 0);
+        rows.resize(3 * width, 0);
     }
     box_smooth_rows(src, dst, width, rows);
 }
 
 simd::avx2_or_reference! {
-    /// [`box_smooth`] once `rows` has the image's size: AVX2 when the CPU has it (16-bit
-    /// lanes), the same source otherwise.
+    /// [`box_smooth`] with `rows` at least `3 * width` long: AVX2 when the CPU has it
+    /// (16-bit lanes), the same source otherwise. Bit for bit [`box_smooth_reference`]
+    /// (proptest): the same sums, kept for three rows at a time instead of the whole image.
     pub fn box_smooth_rows = box_smooth_kernel(src: &[u8], dst: &mut [u8], width: usize, rows: &mut [u16])
 }
 
-/// [`box_smooth_rows`] in the plain build only: its reference (and the bench's baseline).
-pub fn box_smooth_reference(src: &[u8], dst: &mut [u8], width: usize, rows: &mut [u16]) {
-    box_smooth_kernel(src, dst, width, rows);
+/// Horizontal 3-sums of one row (the border pixels count three times).
+#[inline(always)]
+fn row_sums(s: &[u8], r: &mut [u16]) {
+    let width = s.len();
+    r[0] = 3 * u16::from(s[0]);
+    r[width - 1] = 3 * u16::from(s[width - 1]);
+    for ((o, a), (b, c)) in r[1..width - 1]
+        .iter_mut()
+        .zip(&s[..width - 2])
+        .zip(s[1..width - 1].iter().zip(&s[2..]))
+    {
+        *o = u16::from(*a) + u16::from(*b) + u16::from(*c);
+    }
 }
 
+/// One smoothed row from the 3-sums of the rows above, at and below it.
 #[inline(always)]
-fn box_smooth_kernel(src: &[u8], dst: &mut [u8], width: usize, rows: &mut [u16]) {
+fn smooth_row(up: &[u16], mid: &[u16], down: &[u16], out: &mut [u8]) {
+    for (o, ((&a, &b), &c)) in out.iter_mut().zip(up.iter().zip(mid).zip(down)) {
+        // (sum + 4) / 9 in fixed point: 7282 / 65536 = 1 / 9.0. The sum (at most
+        // 9 * 255 + 4) fits 16 bits, so this is a 16-bit high multiply (SSE2 pmulhuw).
+        let sum = a + b + c + 4;
+        *o = ((u32::from(sum) * 7282) >> 16) as u8;
+    }
+}
+
+/// [`box_smooth`] in two passes, the horizontal 3-sums of the whole image into `rows`
+/// (`src.len()` long) and then the vertical ones: the reference.
+pub fn box_smooth_reference(src: &[u8], dst: &mut [u8], width: usize, rows: &mut [u16]) {
     let height = src.len() / width;
     if width < 3 || height < 3 {
         dst.copy_from_slice(src);
         return;
     }
-    // Horizontal 3-sums of every row, into `rows` (height * width).
     for (s, r) in src.chunks_exact(width).zip(rows.chunks_exact_mut(width)) {
-        r[0] = 3 * u16::from(s[0]);
-        r[width - 1] = 3 * u16::from(s[width - 1]);
-        for ((o, a), (b, c)) in r[1..width - 1]
-            .iter_mut()
-            .zip(&s[..width - 2])
-            .zip(s[1..width - 1].iter().zip(&s[2..]))
-        {
-            *o = u16::from(*a) + u16::from(*b) + u16::from(*c);
-        }
+        row_sums(s, r);
     }
     dst[..width].copy_from_slice(&src[..width]);
     dst[(height - 1) * width..].copy_from_slice(&src[(height - 1) * width..]);
@@ -637,13 +651,39 @@ fn box_smooth_kernel(src: &[u8], dst: &mut [u8], width: usize, rows: &mut [u16])
             &rows[y * width..][..width],
             &rows[(y + 1) * width..][..width],
         );
-        let out = &mut dst[y * width..][..width];
-        for (o, ((&a, &b), &c)) in out.iter_mut().zip(up.iter().zip(mid).zip(down)) {
-            // (sum + 4) / 9 in fixed point: 7282 / 65536 = 1 / 9.0. The sum (at most
-            // 9 * 255 + 4) fits 16 bits, so this is a 16-bit high multiply (SSE2 pmulhuw).
-            let sum = a + b + c + 4;
-            *o = ((u32::from(sum) * 7282) >> 16) as u8;
-        }
+        smooth_row(up, mid, down, &mut dst[y * width..][..width]);
+    }
+}
+
+/// The row sums go to a ring of three rows (row `y` in slot `y % 3`), made one row ahead
+/// of the output: the image is read once and written once, and the sums stay in the
+/// first-level cache instead of making a 16-bit copy of the image.
+#[inline(always)]
+fn box_smooth_kernel(src: &[u8], dst: &mut [u8], width: usize, rows: &mut [u16]) {
+    let height = src.len() / width;
+    if width < 3 || height < 3 {
+        dst.copy_from_slice(src);
+        return;
+    }
+    let ring = &mut rows[..3 * width];
+    let slot = |y: usize| (y % 3) * width;
+    for y in 0..2 {
+        row_sums(&src[y * width..][..width], &mut ring[slot(y)..][..width]);
+    }
+    dst[..width].copy_from_slice(&src[..width]);
+    dst[(height - 1) * width..].copy_from_slice(&src[(height - 1) * width..]);
+    for y in 1..height - 1 {
+        let next = y + 1;
+        row_sums(
+            &src[next * width..][..width],
+            &mut ring[slot(next)..][..width],
+        );
+        let (up, mid, down) = (
+            &ring[slot(y - 1)..][..width],
+            &ring[slot(y)..][..width],
+            &ring[slot(y + 1)..][..width],
+        );
+        smooth_row(up, mid, down, &mut dst[y * width..][..width]);
     }
 }
 
@@ -666,13 +706,13 @@ mod smooth_tests {
 
     proptest::proptest! {
         #[test]
-        fn matches_naive_mean(w in 3usize..40, h in 3usize..10, px in proptest::collection::vec(0u8..=255, 400)) {
+        fn matches_naive_mean(w in 1usize..40, h in 1usize..12, px in proptest::collection::vec(0u8..=255, 480)) {
             let src = &px[..w * h];
             let mut dst = vec![0u8; w * h];
             let mut rows = Vec::new();
             box_smooth(src, &mut dst, w, &mut rows);
             let mut plain = vec![0u8; w * h];
-            box_smooth_reference(src, &mut plain, w, &mut rows);
+            box_smooth_reference(src, &mut plain, w, &mut vec![0u16; w * h]);
             proptest::prop_assert_eq!(&plain, &dst);
             for y in 1..h - 1 {
                 for x in 1..w - 1 {

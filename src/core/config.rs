@@ -156,6 +156,18 @@ pub struct RegionsConfig {
     /// ...and at most this many rows apart (at close range people are often one above
     /// the other in the image; a larger gap joined them on tud-campus).
     pub join_max_rows: u32,
+    /// Split a region into people at the dips of its vertical projection (vigil mode;
+    /// Haritaoglu et al., W4, 2000): people walking side by side are one region, joined by
+    /// their contact shadows and feet. Runs of columns whose foreground count is at least
+    /// `split_tall` x the region's height are bodies; two neighbouring bodies are split
+    /// where the lowest column between them is at most this share of the lower body's
+    /// peak count. Only when every piece is classified a person and the region is not
+    /// classified a vehicle (a car's bonnet and cabin are not split; 0 disables).
+    pub split_dip: f32,
+    /// ...a column is part of a body at this share of the region's height (0-1).
+    pub split_tall: f32,
+    /// ...regions fewer rows high stay whole.
+    pub split_min_height: u32,
 }
 
 impl Default for RegionsConfig {
@@ -167,6 +179,9 @@ impl Default for RegionsConfig {
             ignore: Vec::new(),
             join_gap: 0.25,
             join_max_rows: 6,
+            split_dip: 0.35,
+            split_tall: 0.5,
+            split_min_height: 12,
         }
     }
 }
@@ -391,6 +406,8 @@ impl CoreConfig {
             "must be at least 1 pixel",
         );
         check(unit(r.join_gap), "regions.join_gap", "must be 0 to 1");
+        check(unit(r.split_dip), "regions.split_dip", "must be 0 to 1");
+        check(unit(r.split_tall), "regions.split_tall", "must be 0 to 1");
         for (i, z) in r.ignore.iter().enumerate() {
             check(
                 z.width > 0 && z.height > 0,

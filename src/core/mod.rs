@@ -493,6 +493,7 @@ impl Core {
             .label(&b.motion, b.width, rc.min_area, support, &mut self.regions);
         if vigil {
             self.learn_background();
+            self.split_groups();
             let rc = &self.config.regions;
             let (gap, rows) = (rc.join_gap, rc.join_max_rows);
             if gap > 0.0 {
@@ -520,6 +521,34 @@ impl Core {
         }
         self.claims.clear();
         self.claims.resize(self.regions.len(), 0);
+    }
+
+    /// Splits regions that hold several people side by side (vigil mode;
+    /// `regions.split_dip`): after the background has learnt (which sees the regions as
+    /// labelled) and before stacked regions are joined (pieces share no columns, so they
+    /// are never joined back; a piece may be joined to its own legs).
+    fn split_groups(&mut self) {
+        let rc = &self.config.regions;
+        if rc.split_dip <= 0.0 {
+            return;
+        }
+        let rule = regions::DipSplit {
+            tall: rc.split_tall,
+            dip: rc.split_dip,
+            min_height: rc.split_min_height,
+        };
+        let b = &self.buf;
+        let frame_pixels = b.width * b.height;
+        let model = &self.model;
+        let class = |r: &Region| {
+            let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), frame_pixels);
+            model.classify(&f)
+        };
+        self.labeller
+            .split_at_dips(&mut self.regions, Some(&b.moving), &rule, |r, pieces| {
+                class(r) != TargetClass::Vehicle
+                    && pieces.iter().all(|p| class(p) == TargetClass::Human)
+            });
     }
 
     /// The columns each region's cast shadow adds to its box (vigil mode;

@@ -78,6 +78,31 @@ pub struct Labeller {
     acc: Vec<Acc>,
     /// Accumulator index of each run.
     slot: Vec<u32>,
+    /// Width of the last labelled image.
+    width: usize,
+    /// Splitting scratch: a region's column counts (image width long), its cut columns,
+    /// its pieces, and the clipped runs of a piece's previous and current row.
+    cols: Vec<u32>,
+    cuts: Vec<u32>,
+    pieces: Vec<Region>,
+    prev_row: Vec<(u32, u32)>,
+    cur_row: Vec<(u32, u32)>,
+}
+
+/// The split of a motion region into people at the dips of its vertical projection
+/// (Haritaoglu, Harwood & Davis, W4, 2000): people walking side by side, joined by their
+/// contact shadows or their feet, make one region whose column counts (foreground pixels
+/// per column) are tall where a body stands and low between bodies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DipSplit {
+    /// A column is part of a body when its count is at least this share of the region's
+    /// height (0-1).
+    pub tall: f32,
+    /// Two bodies are split where the lowest column between them is at most this share of
+    /// the lower of the two bodies' peak counts (0-1).
+    pub dip: f32,
+    /// Regions fewer rows high are left whole.
+    pub min_height: u32,
 }
 
 fn find(parent: &mut [u32], mut i: u32) -> u32 {
@@ -162,6 +187,7 @@ impl Labeller {
         out.clear();
         self.runs.clear();
         self.parent.clear();
+        self.width = width;
         let mut prev_start = 0usize;
         let mut prev_end = 0usize;
         for (y, row) in img.chunks_exact(width).enumerate() {
@@ -257,6 +283,166 @@ impl Labeller {
                     support: a.support as u32,
                 });
             }
+        }
+    }
+
+    /// The cut columns of output region `o` (`r`) by `rule`, into `self.cuts` (empty when
+    /// it stays whole). Bodies are runs of tall columns; two neighbouring bodies are
+    /// separate when the lowest column between them is at most `rule.dip` x the lower
+    /// peak, and the cut is the middle of the columns between them that low (each body
+    /// keeps its half of the shadow band, as a lone walker has its own). Bodies that are
+    /// not separate are one body from then on, its peak the higher.
+    fn find_cuts(&mut self, o: u32, r: &Region, rule: &DipSplit) {
+        self.cuts.clear();
+        let (x0, w) = (r.x0 as usize, r.width() as usize);
+        let cols = &mut self.cols[..w];
+        cols.fill(0);
+        for (run, &k) in self.runs.iter().zip(&self.slot) {
+            if self.acc[k as usize].out == o {
+                for c in &mut cols[run.x0 as usize - x0..run.x1 as usize - x0] {
+                    *c += 1;
+                }
+            }
+        }
+        let tall = (rule.tall * r.height() as f32).ceil().max(1.0) as u32;
+        // The body left of the current gap: its peak, and where it ended.
+        let mut body: Option<(u32, usize)> = None;
+        let mut c = 0;
+        while c < w {
+            if cols[c] < tall {
+                c += 1;
+                continue;
+            }
+            let start = c;
+            let mut peak = 0;
+            while c < w && cols[c] >= tall {
+                peak = peak.max(cols[c]);
+                c += 1;
+            }
+            if let Some((left_peak, left_end)) = body {
+                let low = (rule.dip * left_peak.min(peak) as f32) as u32;
+                let gap = &cols[left_end..start];
+                if gap.iter().any(|&v| v <= low) {
+                    let first = gap.iter().position(|&v| v <= low).unwrap_or(0);
+                    let last = gap.iter().rposition(|&v| v <= low).unwrap_or(0);
+                    self.cuts
+                        .push((x0 + left_end + (first + last + 1) / 2) as u32);
+                    body = Some((peak, c));
+                } else {
+                    body = Some((left_peak.max(peak), c));
+                }
+            } else {
+                body = Some((peak, c));
+            }
+        }
+    }
+
+    /// The pieces of output region `o` between `self.cuts`, into `self.pieces`: each the
+    /// region's pixels in its columns, with its own area, box, centroid, crack perimeter
+    /// (as if it were a component of its own) and support.
+    fn cut_pieces(&mut self, o: u32, r: &Region, support: Option<&[u8]>) {
+        self.pieces.clear();
+        let width = self.width;
+        for p in 0..=self.cuts.len() {
+            let lo = if p == 0 { r.x0 } else { self.cuts[p - 1] };
+            let hi = self.cuts.get(p).copied().unwrap_or(r.x1);
+            let mut a = Acc {
+                x0: u32::MAX,
+                y0: u32::MAX,
+                ..Acc::default()
+            };
+            self.prev_row.clear();
+            self.cur_row.clear();
+            let mut row_y = u32::MAX;
+            for (run, &k) in self.runs.iter().zip(&self.slot) {
+                if self.acc[k as usize].out != o {
+                    continue;
+                }
+                let (x0, x1) = (run.x0.max(lo), run.x1.min(hi));
+                if x0 >= x1 {
+                    continue;
+                }
+                if run.y != row_y {
+                    // Runs come in raster order: a new row; the last one is the row above
+                    // only when it is adjacent.
+                    std::mem::swap(&mut self.prev_row, &mut self.cur_row);
+                    if row_y.wrapping_add(1) != run.y {
+                        self.prev_row.clear();
+                    }
+                    self.cur_row.clear();
+                    row_y = run.y;
+                }
+                let len = u64::from(x1 - x0);
+                let shared: i64 = self
+                    .prev_row
+                    .iter()
+                    .map(|&(p0, p1)| (i64::from(x1.min(p1)) - i64::from(x0.max(p0))).max(0))
+                    .sum();
+                self.cur_row.push((x0, x1));
+                a.x0 = a.x0.min(x0);
+                a.x1 = a.x1.max(x1);
+                a.y0 = a.y0.min(run.y);
+                a.y1 = run.y + 1;
+                a.area += len;
+                a.sum_x2 += (u64::from(x0) + u64::from(x1) - 1) * len;
+                a.sum_y += u64::from(run.y) * len;
+                a.edges += 2 + 2 * len as i64 - 2 * shared;
+                a.support += support.map_or(0, |s| {
+                    let row = run.y as usize * width;
+                    s[row + x0 as usize..row + x1 as usize]
+                        .iter()
+                        .map(|&v| u64::from(v != 0))
+                        .sum()
+                });
+            }
+            if a.area == 0 {
+                continue;
+            }
+            self.pieces.push(Region {
+                x0: a.x0,
+                y0: a.y0,
+                x1: a.x1,
+                y1: a.y1,
+                area: a.area as u32,
+                perimeter: a.edges.max(0) as u32,
+                cx: (a.sum_x2 as f64 / (2.0 * a.area as f64)) as f32,
+                cy: (a.sum_y as f64 / a.area as f64) as f32,
+                support: a.support as u32,
+            });
+        }
+    }
+
+    /// Splits the regions of the last [`Labeller::label`] (`out`, as it returned them) at
+    /// the dips of their vertical projections by `rule`. A region is split only when
+    /// `accept(region, pieces)` agrees (the caller checks that the pieces are people and
+    /// the region is not a vehicle); its first piece takes its place and the others are
+    /// appended. `support` is the image given to `label`. [`Labeller::paint`] still paints
+    /// the regions as labelled.
+    pub fn split_at_dips(
+        &mut self,
+        out: &mut Vec<Region>,
+        support: Option<&[u8]>,
+        rule: &DipSplit,
+        mut accept: impl FnMut(&Region, &[Region]) -> bool,
+    ) {
+        if self.cols.len() < self.width {
+            self.cols.resize(self.width, 0);
+        }
+        for o in 0..out.len() {
+            let r = out[o];
+            if r.height() < rule.min_height || r.width() < 3 {
+                continue;
+            }
+            self.find_cuts(o as u32, &r, rule);
+            if self.cuts.is_empty() {
+                continue;
+            }
+            self.cut_pieces(o as u32, &r, support);
+            if self.pieces.len() < 2 || !accept(&r, &self.pieces) {
+                continue;
+            }
+            out[o] = self.pieces[0];
+            out.extend_from_slice(&self.pieces[1..]);
         }
     }
 

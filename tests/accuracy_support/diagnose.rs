@@ -9,9 +9,11 @@
 //! object's first frame and first matched frame, first seed), `VIGIL_VERBOSE=1`
 //! (each miss of the first seed), `VIGIL_CLASSES=1` (matched predicted ids and classes per
 //! object), `VIGIL_NOSHADOW=1` (render without contact shadows), and `VIGIL_SHADOW`,
-//! `VIGIL_TCLASS`, `VIGIL_TRAVEL`, `VIGIL_STRAIGHT`, `VIGIL_JOIN`, `VIGIL_INSET` to
-//! override `background.shadow_ratio`, `classify.t_class`, `classify.min_travel`,
-//! `classify.min_straightness`, `regions.join_gap` and `tracking.report_inset`.
+//! `VIGIL_TCLASS`, `VIGIL_TRAVEL`, `VIGIL_STRAIGHT`, `VIGIL_JOIN`, `VIGIL_SPLIT`,
+//! `VIGIL_SPLIT_TALL`, `VIGIL_INSET` to override `background.shadow_ratio`,
+//! `classify.t_class`, `classify.min_travel`, `classify.min_straightness`,
+//! `regions.join_gap`, `regions.split_dip`, `regions.split_tall` and
+//! `tracking.report_inset`.
 
 use std::collections::BTreeMap;
 
@@ -194,6 +196,12 @@ fn config() -> CoreConfig {
     }
     if let Some(v) = var("VIGIL_JOIN") {
         cfg.regions.join_gap = v;
+    }
+    if let Some(v) = var("VIGIL_SPLIT") {
+        cfg.regions.split_dip = v;
+    }
+    if let Some(v) = var("VIGIL_SPLIT_TALL") {
+        cfg.regions.split_tall = v;
     }
     if let Some(v) = var("VIGIL_INSET") {
         cfg.tracking.report_inset = v;

@@ -540,14 +540,9 @@ impl Core {
         let b = &self.buf;
         let frame_pixels = b.width * b.height;
         let model = &self.model;
-        let class = |r: &Region| {
-            let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), frame_pixels);
-            model.classify(&f)
-        };
         self.labeller
             .split_at_dips(&mut self.regions, Some(&b.moving), &rule, |r, pieces| {
-                class(r) != TargetClass::Vehicle
-                    && pieces.iter().all(|p| class(p) == TargetClass::Human)
+                splits_into_people(model, frame_pixels, r, pieces)
             });
     }
 
@@ -910,6 +905,24 @@ fn join_stacked(regions: &mut Vec<Region>, gap: f32, max_rows: u32) {
     }
 }
 
+/// A region is split only into people: every piece is classified a person, and the region
+/// itself is not classified a vehicle (a car whose bonnet is near the road's grey has a dip
+/// between its cabin and its front, and its pieces may stand like people). Pieces that are
+/// not people (two people one behind the other, a fragment of foliage) keep the region
+/// whole: a piece of clutter that looks like a person would start a false target.
+fn splits_into_people(
+    model: &ClassifierModel,
+    frame_pixels: usize,
+    r: &Region,
+    pieces: &[Region],
+) -> bool {
+    let class = |r: &Region| {
+        let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), frame_pixels);
+        model.classify(&f)
+    };
+    class(r) != TargetClass::Vehicle && pieces.iter().all(|p| class(p) == TargetClass::Human)
+}
+
 /// Regions fewer rows high keep their shadow: a distant walker's foot and its shadow
 /// band are a pixel or two each, and cannot be told apart (chosen on seeds 101-106).
 const SHADOW_MIN_HEIGHT: usize = 16;
@@ -1050,6 +1063,124 @@ mod tests {
         assert!((j.cy - cy).abs() < 1e-4);
         assert!(rs.iter().any(|r| r.x0 == 30));
         assert!(rs.iter().any(|r| r.y0 == 100));
+    }
+
+    /// Fills `x0..x1` x `y0..y1` of a `w`-wide image.
+    fn fill(img: &mut [u8], w: usize, (x0, y0, x1, y1): (usize, usize, usize, usize)) {
+        for y in y0..y1 {
+            img[y * w + x0..y * w + x1].fill(1);
+        }
+    }
+
+    /// The regions of `img` after splitting by the default rule and the classifier.
+    fn split(img: &[u8], w: usize) -> Vec<Region> {
+        let cfg = CoreConfig::default().regions;
+        let rule = regions::DipSplit {
+            tall: cfg.split_tall,
+            dip: cfg.split_dip,
+            min_height: cfg.split_min_height,
+        };
+        let model = ClassifierModel::builtin();
+        let mut l = regions::Labeller::default();
+        let mut out = Vec::new();
+        l.label(img, w, cfg.min_area, Some(img), &mut out);
+        l.split_at_dips(&mut out, Some(img), &rule, |r, p| {
+            splits_into_people(&model, img.len(), r, p)
+        });
+        out
+    }
+
+    /// A walker 60 rows high on a 320x240 frame, left edge `x`: head, torso, and legs
+    /// apart in a stride, so the columns between the legs hold the torso only (under
+    /// half the height: two bodies by the profile, but not a dip).
+    fn walker(img: &mut [u8], w: usize, x: usize, y: usize) {
+        fill(img, w, (x + 5, y, x + 11, y + 8)); // head
+        fill(img, w, (x + 2, y + 8, x + 14, y + 30)); // torso
+        fill(img, w, (x, y + 30, x + 6, y + 60)); // legs
+        fill(img, w, (x + 10, y + 30, x + 16, y + 60));
+    }
+
+    #[test]
+    fn two_walkers_joined_by_their_shadows_are_split() {
+        let w = 320;
+        let mut img = vec![0u8; w * 240];
+        walker(&mut img, w, 100, 100);
+        walker(&mut img, w, 130, 104);
+        // The contact shadows: a band 4 rows high along both feet, joining them.
+        fill(&mut img, w, (96, 160, 150, 164));
+        let rs = split(&img, w);
+        assert_eq!(rs.len(), 2, "{rs:?}");
+        // Cut in the middle of the shadow between them (columns 116..130).
+        let (a, b) = if rs[0].x0 < rs[1].x0 {
+            (rs[0], rs[1])
+        } else {
+            (rs[1], rs[0])
+        };
+        assert_eq!((a.x0, a.y0, a.x1, a.y1), (96, 100, 123, 164));
+        assert_eq!((b.x0, b.y0, b.x1, b.y1), (123, 104, 150, 164));
+        let total = img.iter().map(|&v| u32::from(v)).sum::<u32>();
+        assert_eq!(a.area + b.area, total);
+        assert_eq!(a.support, a.area);
+    }
+
+    #[test]
+    fn one_walker_is_not_split() {
+        let w = 320;
+        let mut img = vec![0u8; w * 240];
+        walker(&mut img, w, 100, 100);
+        fill(&mut img, w, (94, 156, 124, 160)); // its shadow
+        // An arm swung forward.
+        fill(&mut img, w, (114, 110, 117, 128));
+        let rs = split(&img, w);
+        assert_eq!(rs.len(), 1, "{rs:?}");
+        assert_eq!((rs[0].x0, rs[0].x1), (94, 124));
+        // Not by the classifier: the profile has no dip.
+        let mut l = regions::Labeller::default();
+        let mut out = Vec::new();
+        l.label(&img, w, 25, None, &mut out);
+        let cfg = CoreConfig::default().regions;
+        let rule = regions::DipSplit {
+            tall: cfg.split_tall,
+            dip: cfg.split_dip,
+            min_height: cfg.split_min_height,
+        };
+        l.split_at_dips(&mut out, None, &rule, |_, _| true);
+        assert_eq!(out.len(), 1);
+    }
+
+    /// A car whose bonnet is close to the road's grey: its cabin and its front are tall,
+    /// the bonnet between them only a strip at the wheels. The dip is there; the region
+    /// is a vehicle, so it stays whole.
+    #[test]
+    fn car_is_not_split() {
+        let w = 320;
+        let mut img = vec![0u8; w * 240];
+        fill(&mut img, w, (60, 100, 120, 148)); // cabin and body
+        fill(&mut img, w, (120, 143, 138, 148)); // wheels under the bonnet
+        fill(&mut img, w, (138, 123, 160, 148)); // front
+        let mut l = regions::Labeller::default();
+        let mut whole = Vec::new();
+        l.label(&img, w, 25, Some(&img), &mut whole);
+        assert_eq!(whole.len(), 1);
+        let mut cut = whole.clone();
+        let cfg = CoreConfig::default().regions;
+        let rule = regions::DipSplit {
+            tall: cfg.split_tall,
+            dip: cfg.split_dip,
+            min_height: cfg.split_min_height,
+        };
+        l.split_at_dips(&mut cut, Some(&img), &rule, |_, _| true);
+        assert_eq!(cut.len(), 2, "the profile alone would cut it");
+        let model = ClassifierModel::builtin();
+        let f = Features::of_region(
+            whole[0].area,
+            whole[0].perimeter,
+            whole[0].width(),
+            whole[0].height(),
+            img.len(),
+        );
+        assert_eq!(model.classify(&f), TargetClass::Vehicle);
+        assert_eq!(split(&img, w), whole);
     }
 
     /// A 3-wide body, 18 rows high, on a background of 100, with a shadow band (80, ratio

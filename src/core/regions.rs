@@ -604,6 +604,55 @@ mod tests {
             proptest::prop_assert_eq!(next_clear(&row, x), clear);
         }
 
+        /// A region's pieces between any cuts have the area, box, centroid, crack
+        /// perimeter and support of its pixels in those columns labelled on their own.
+        #[test]
+        fn pieces_match_labelling_each_side(w in 4usize..40, h in 1usize..16, bits in proptest::collection::vec(proptest::bool::weighted(0.6), 640), cut in 1usize..39) {
+            let img: Vec<u8> = bits[..w * h].iter().map(|&b| u8::from(b)).collect();
+            let support: Vec<u8> = img.iter().enumerate().map(|(i, &v)| v & (i % 3 == 0) as u8).collect();
+            let mut l = Labeller::default();
+            let mut out = Vec::new();
+            l.label(&img, w, 1, Some(&support), &mut out);
+            let Some(o) = (0..out.len()).max_by_key(|&i| out[i].area) else { return Ok(()) };
+            let r = out[o];
+            let cut = r.x0 + (cut as u32 % r.width().max(1));
+            l.cuts.clear();
+            if cut > r.x0 {
+                l.cuts.push(cut);
+            }
+            l.cut_pieces(o as u32, &r, Some(&support));
+            let mut canvas = vec![0u8; w * h];
+            l.paint(&mut canvas, w, |i| u8::from(i == o));
+            let bounds = [r.x0, cut, r.x1];
+            let mut k = 0;
+            for side in bounds.windows(2) {
+                let (lo, hi) = (side[0] as usize, side[1] as usize);
+                if lo >= hi {
+                    continue;
+                }
+                let part: Vec<u8> = canvas.iter().enumerate().map(|(i, &v)| if (lo..hi).contains(&(i % w)) { v } else { 0 }).collect();
+                let mut m = Labeller::default();
+                let mut parts = Vec::new();
+                m.label(&part, w, 1, Some(&support), &mut parts);
+                if parts.is_empty() {
+                    continue;
+                }
+                let p = l.pieces[k];
+                k += 1;
+                let area: u32 = parts.iter().map(|q| q.area).sum();
+                proptest::prop_assert_eq!(p.area, area);
+                proptest::prop_assert_eq!(p.perimeter, parts.iter().map(|q| q.perimeter).sum::<u32>());
+                proptest::prop_assert_eq!(p.support, parts.iter().map(|q| q.support).sum::<u32>());
+                proptest::prop_assert_eq!(p.x0, parts.iter().map(|q| q.x0).min().unwrap());
+                proptest::prop_assert_eq!(p.x1, parts.iter().map(|q| q.x1).max().unwrap());
+                proptest::prop_assert_eq!(p.y0, parts.iter().map(|q| q.y0).min().unwrap());
+                proptest::prop_assert_eq!(p.y1, parts.iter().map(|q| q.y1).max().unwrap());
+                let cx: f32 = parts.iter().map(|q| q.cx * q.area as f32).sum::<f32>() / area as f32;
+                proptest::prop_assert!((p.cx - cx).abs() < 1e-3);
+            }
+            proptest::prop_assert_eq!(k, l.pieces.len());
+        }
+
         #[test]
         fn matches_flood_fill(w in 1usize..80, h in 1usize..20, bits in proptest::collection::vec(proptest::bool::weighted(0.4), 1600)) {
             let img: Vec<u8> = bits[..w * h].iter().map(|&b| u8::from(b)).collect();

@@ -326,7 +326,7 @@ impl Labeller {
                     let first = gap.iter().position(|&v| v <= low).unwrap_or(0);
                     let last = gap.iter().rposition(|&v| v <= low).unwrap_or(0);
                     self.cuts
-                        .push((x0 + left_end + (first + last + 1) / 2) as u32);
+                        .push((x0 + left_end + (first + last).div_ceil(2)) as u32);
                     body = Some((peak, c));
                 } else {
                     body = Some((left_peak.max(peak), c));

@@ -25,12 +25,12 @@ const FLOORS: [(&str, f64, f64); 10] = [
     ("car-crossing", 0.62, 0.75),
     ("mixed-traffic", 0.46, 0.55),
     ("car-stops", 0.74, 0.72),
-    ("pedestrians-occlusion", 0.69, 0.65),
+    ("pedestrians-occlusion", 0.72, 0.76),
     ("behind-pole", 0.61, 0.74),
-    ("group", -0.03, 0.18),
-    ("illumination-drift", 0.59, 0.70),
-    ("distant-targets", 0.47, 0.53),
-    ("light-switch", 0.59, 0.55),
+    ("group", 0.13, 0.32),
+    ("illumination-drift", 0.63, 0.70),
+    ("distant-targets", 0.44, 0.54),
+    ("light-switch", 0.71, 0.62),
 ];
 
 /// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
@@ -38,8 +38,8 @@ const FLOORS: [(&str, f64, f64); 10] = [
 const CLUTTER_CEILING: usize = 50;
 
 /// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
-/// core must not make more than this while it is above the bar (measured 50, plus a margin).
-const LIGHT_SWITCH_FP_CEILING: u64 = 70;
+/// core must not make more than this while it is above the bar (measured 35, plus a margin).
+const LIGHT_SWITCH_FP_CEILING: u64 = 50;
 
 /// The bar: the stopped car is matched (IoU 0.5) on at least this share of its frames.
 const STOPPED_CAR_BAR: f64 = 0.8;

@@ -70,6 +70,24 @@ struct Acc {
     out: u32,
 }
 
+impl Acc {
+    /// The motion region these sums describe (the centroid's x is kept doubled in
+    /// `sum_x2`, so run midpoints stay integers).
+    fn region(&self) -> Region {
+        Region {
+            x0: self.x0,
+            y0: self.y0,
+            x1: self.x1,
+            y1: self.y1,
+            area: self.area as u32,
+            perimeter: self.edges.max(0) as u32,
+            cx: (self.sum_x2 as f64 / (2.0 * self.area as f64)) as f32,
+            cy: (self.sum_y as f64 / self.area as f64) as f32,
+            support: self.support as u32,
+        }
+    }
+}
+
 /// Reusable buffers for labelling (no allocation once they have grown).
 #[derive(Debug, Default)]
 pub struct Labeller {
@@ -271,17 +289,7 @@ impl Labeller {
             a.out = u32::MAX;
             if a.area >= u64::from(min_area) {
                 a.out = out.len() as u32;
-                out.push(Region {
-                    x0: a.x0,
-                    y0: a.y0,
-                    x1: a.x1,
-                    y1: a.y1,
-                    area: a.area as u32,
-                    perimeter: a.edges.max(0) as u32,
-                    cx: (a.sum_x2 as f64 / (2.0 * a.area as f64)) as f32,
-                    cy: (a.sum_y as f64 / a.area as f64) as f32,
-                    support: a.support as u32,
-                });
+                out.push(a.region());
             }
         }
     }
@@ -398,17 +406,7 @@ impl Labeller {
             if a.area == 0 {
                 continue;
             }
-            self.pieces.push(Region {
-                x0: a.x0,
-                y0: a.y0,
-                x1: a.x1,
-                y1: a.y1,
-                area: a.area as u32,
-                perimeter: a.edges.max(0) as u32,
-                cx: (a.sum_x2 as f64 / (2.0 * a.area as f64)) as f32,
-                cy: (a.sum_y as f64 / a.area as f64) as f32,
-                support: a.support as u32,
-            });
+            self.pieces.push(a.region());
         }
     }
 

@@ -111,6 +111,18 @@ struct Buffers {
     masked: bool,
 }
 
+impl Buffers {
+    /// The current frame and its motion image, as template matching reads them.
+    fn planes(&self) -> Planes<'_> {
+        Planes {
+            image: &self.cur,
+            motion: &self.motion,
+            width: self.width,
+            height: self.height,
+        }
+    }
+}
+
 /// The vision core's state for one camera.
 pub struct Core {
     config: CoreConfig,
@@ -587,12 +599,7 @@ impl Core {
     }
 
     fn planes(&self) -> Planes<'_> {
-        Planes {
-            image: &self.buf.cur,
-            motion: &self.buf.motion,
-            width: self.buf.width,
-            height: self.buf.height,
-        }
+        self.buf.planes()
     }
 
     /// Stage 3: motion-guided template tracking of classified targets (§4).
@@ -603,13 +610,8 @@ impl Core {
         // occlusion) is known to be shared before either uses it for its box.
         let mut i = 0;
         while i < self.tracks.len() {
-            let planes = Planes {
-                image: &self.buf.cur,
-                motion: &self.buf.motion,
-                width: self.buf.width,
-                height: self.buf.height,
-            };
             let t = &self.tracks[i];
+            let planes = self.buf.planes();
             let m = track::best_match(t, planes, &self.regions, &tc, vigil, &mut self.searcher);
             if let Some(r) = m.region {
                 self.claims[r] = self.claims[r].saturating_add(1);
@@ -859,12 +861,6 @@ impl Core {
     }
 }
 
-/// Joins motion regions stacked one on the other: a target whose middle is close to the
-/// background grey (a walker's trousers against the road) comes out as an upper and a
-/// lower region, tracked as two targets, neither with the target's box. Two regions are
-/// joined when their columns overlap by half the narrower one's width and the rows
-/// between them are at most `gap` x the joined height and `max_rows` (at least 2), or
-/// they overlap by at most a quarter of the shorter one's height.
 /// The vote of a region's ID(x) in vigil mode. A region cut by the image border has the
 /// shape of neither class (a car half in view stands like a person) and does not vote,
 /// unless a side cut has left it too wide for a person (`classify.entry_vehicle_aspect`):
@@ -886,6 +882,12 @@ fn border_vote(
     }
 }
 
+/// Joins motion regions stacked one on the other: a target whose middle is close to the
+/// background grey (a walker's trousers against the road) comes out as an upper and a
+/// lower region, tracked as two targets, neither with the target's box. Two regions are
+/// joined when their columns overlap by half the narrower one's width and the rows
+/// between them are at most `gap` x the joined height and `max_rows` (at least 2), or
+/// they overlap by at most a quarter of the shorter one's height.
 fn join_stacked(regions: &mut Vec<Region>, gap: f32, max_rows: u32) {
     let mut i = 0;
     while i < regions.len() {

@@ -71,6 +71,22 @@ struct Acc {
 }
 
 impl Acc {
+    /// Adds the run `x0..x1` of row `y` (runs come in raster order), with the crack
+    /// `edges` it adds and its `support` pixels.
+    fn add_run(&mut self, y: u32, x0: u32, x1: u32, edges: i64, support: u64) {
+        let len = u64::from(x1 - x0);
+        self.x0 = self.x0.min(x0);
+        self.x1 = self.x1.max(x1);
+        self.y0 = self.y0.min(y);
+        self.y1 = y + 1;
+        self.area += len;
+        // Sum of x over the run, doubled to stay integral: (x0 + x1 - 1) * len.
+        self.sum_x2 += (u64::from(x0) + u64::from(x1) - 1) * len;
+        self.sum_y += u64::from(y) * len;
+        self.edges += edges;
+        self.support += support;
+    }
+
     /// The motion region these sums describe (the centroid's x is kept doubled in
     /// `sum_x2`, so run midpoints stay integers).
     fn region(&self) -> Region {
@@ -273,17 +289,7 @@ impl Labeller {
             }
             let k = self.slot[root];
             self.slot[i] = k;
-            let a = &mut self.acc[k as usize];
-            let len = u64::from(r.x1 - r.x0);
-            a.x0 = a.x0.min(r.x0);
-            a.x1 = a.x1.max(r.x1);
-            a.y1 = r.y + 1;
-            a.area += len;
-            // Sum of x over the run, doubled to stay integral: (x0 + x1 - 1) * len.
-            a.sum_x2 += (u64::from(r.x0) + u64::from(r.x1) - 1) * len;
-            a.sum_y += u64::from(r.y) * len;
-            a.edges += i64::from(r.edges);
-            a.support += u64::from(r.support);
+            self.acc[k as usize].add_run(r.y, r.x0, r.x1, i64::from(r.edges), u64::from(r.support));
         }
         for a in &mut self.acc {
             a.out = u32::MAX;
@@ -380,28 +386,21 @@ impl Labeller {
                     self.cur_row.clear();
                     row_y = run.y;
                 }
-                let len = u64::from(x1 - x0);
                 let shared: i64 = self
                     .prev_row
                     .iter()
                     .map(|&(p0, p1)| (i64::from(x1.min(p1)) - i64::from(x0.max(p0))).max(0))
                     .sum();
                 self.cur_row.push((x0, x1));
-                a.x0 = a.x0.min(x0);
-                a.x1 = a.x1.max(x1);
-                a.y0 = a.y0.min(run.y);
-                a.y1 = run.y + 1;
-                a.area += len;
-                a.sum_x2 += (u64::from(x0) + u64::from(x1) - 1) * len;
-                a.sum_y += u64::from(run.y) * len;
-                a.edges += 2 + 2 * len as i64 - 2 * shared;
-                a.support += support.map_or(0, |s| {
+                let pixels = support.map_or(0, |s| {
                     let row = run.y as usize * width;
                     s[row + x0 as usize..row + x1 as usize]
                         .iter()
                         .map(|&v| u64::from(v != 0))
                         .sum()
                 });
+                let edges = 2 + 2 * i64::from(x1 - x0) - 2 * shared;
+                a.add_run(run.y, x0, x1, edges, pixels);
             }
             if a.area == 0 {
                 continue;

@@ -1,6 +1,6 @@
 //! The accuracy bars of the vision core (vigil mode, built-in model), on synthetic scenes
 //! and seeds that neither the model (`vigil train` on seeds 1-3) nor the parameters were
-//! tuned on: seeds 201 and 202. The issue's bars are the project's targets; where the core
+//! tuned on: seeds 201 and 202 (201-210 for clutter and light-switch). The issue's bars are the project's targets; where the core
 //! does not meet one yet, the test holds it to a regression floor (the level measured
 //! last, less a small margin), prints the measured value next to the bar, and docs/core.md
 //! says the bar is not met. Raise a floor whenever the core gets better.
@@ -33,12 +33,13 @@ const FLOORS: [(&str, f64, f64); 10] = [
     ("light-switch", 0.71, 0.62),
 ];
 
-/// Target boxes reported on clutter, summed over the held-out seeds: the bar is 0; the core
-/// must not report more than this while it is above the bar (measured 36, plus a margin).
-const CLUTTER_CEILING: usize = 50;
+/// The bars "no target on clutter" and "the light switch makes no target" are checked on
+/// more held-out seeds than the others (the scenes are short).
+const TARGET_BAR_SEEDS: std::ops::RangeInclusive<u64> = 201..=210;
 
-/// False positive boxes on light-switch, summed over the held-out seeds: the bar is 0; the
-/// core must not make more than this while it is above the bar (measured 35, plus a margin).
+/// False positive boxes on light-switch (boxes on the pedestrian at IoU under 0.5),
+/// summed over the held-out seeds: the core must not make more than this (measured 35,
+/// plus a margin).
 const LIGHT_SWITCH_FP_CEILING: u64 = 50;
 
 /// The bar: the stopped car is matched (IoU 0.5) on at least this share of its frames.
@@ -124,34 +125,77 @@ fn people_and_vehicles_are_classified() {
     );
 }
 
-#[test]
-fn clutter_makes_no_target() {
-    let boxes: Vec<usize> = runs("clutter").iter().map(|r| r.pred.len()).collect();
-    let total: usize = boxes.iter().sum();
-    println!(
-        "clutter: {total} target boxes reported (per seed {boxes:?}; bar 0, \
-         ceiling {CLUTTER_CEILING})"
-    );
-    if total > 0 {
-        println!("bar 'no target on clutter' not met yet");
-    }
-    assert!(
-        total <= CLUTTER_CEILING,
-        "{total} target boxes reported on clutter (ceiling {CLUTTER_CEILING})"
-    );
+fn clutter_boxes(config: &CoreConfig) -> Vec<usize> {
+    TARGET_BAR_SEEDS
+        .map(|seed| {
+            run_scene("clutter", seed, config, &ClassifierModel::builtin())
+                .pred
+                .len()
+        })
+        .collect()
 }
 
 #[test]
-fn light_switch_makes_no_false_target() {
+fn clutter_makes_no_target() {
+    let boxes = clutter_boxes(&CoreConfig::default());
+    println!("clutter: target boxes reported per seed {boxes:?} (bar 0)");
+    assert!(
+        boxes.iter().all(|&b| b == 0),
+        "target boxes reported on clutter, seeds {TARGET_BAR_SEEDS:?}: {boxes:?}"
+    );
+    // The clutter map is what holds them back: without it foliage is reported.
+    let mut off = CoreConfig::default();
+    off.classify.clutter_level = 0.0;
+    let without: usize = clutter_boxes(&off).iter().sum();
+    println!("clutter without the clutter map: {without} boxes");
+    assert!(
+        without > 0,
+        "the clutter scene no longer tests the clutter map"
+    );
+}
+
+/// Reported ids on `r` that are false targets: on most of their frames their box overlaps
+/// no object at all (a box on the pedestrian that fits poorly is a false positive box,
+/// not a target the scene made).
+fn false_targets(r: &SceneRun) -> BTreeSet<u64> {
+    let mut frames: std::collections::BTreeMap<u64, (usize, usize)> = Default::default();
+    for p in &r.pred {
+        let on_object =
+            r.gt.iter()
+                .any(|g| g.frame == p.frame && g.bbox.iou(&p.bbox) > 0.0);
+        let e = frames.entry(p.id).or_default();
+        e.0 += 1;
+        e.1 += usize::from(!on_object);
+    }
+    frames
+        .into_iter()
+        .filter(|(_, (n, off))| 2 * off >= *n)
+        .map(|(id, _)| id)
+        .collect()
+}
+
+#[test]
+fn light_switch_makes_no_target() {
+    for seed in TARGET_BAR_SEEDS {
+        let config = CoreConfig::default();
+        let r = run_scene("light-switch", seed, &config, &ClassifierModel::builtin());
+        let ids = false_targets(&r);
+        println!("light-switch seed {seed}: false targets {ids:?} (bar none)");
+        assert!(
+            ids.is_empty(),
+            "false targets on light-switch seed {seed}: {ids:?}"
+        );
+    }
+}
+
+#[test]
+fn light_switch_boxes_fit_the_pedestrian() {
     let fps: Vec<u64> = runs("light-switch").iter().map(|r| r.counts.fp).collect();
     let total: u64 = fps.iter().sum();
     println!(
-        "light-switch: {total} false boxes (per seed {fps:?}; bar 0, \
+        "light-switch: {total} false positive boxes (per seed {fps:?}; \
          ceiling {LIGHT_SWITCH_FP_CEILING})"
     );
-    if total > 0 {
-        println!("bar 'no false target on light-switch' not met yet");
-    }
     assert!(
         total <= LIGHT_SWITCH_FP_CEILING,
         "{total} false boxes on light-switch (ceiling {LIGHT_SWITCH_FP_CEILING})"

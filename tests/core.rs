@@ -219,3 +219,44 @@ fn events_announce_and_lose_targets() {
     }
     assert_eq!((new, lost), (1, 1), "the person walks out of the frame");
 }
+
+/// The frames (0-based) on which `target.new` fired, and the first frame a target was
+/// reported on.
+fn announcements(core: &mut Core, shapes: &[Shape], frames: u32) -> (Vec<u32>, Option<u32>) {
+    let (mut new, mut first) = (Vec::new(), None);
+    for n in 0..frames {
+        let out = core.process(&frame(W, H, shapes, n), &NoStopwatch).unwrap();
+        if out.events.iter().any(|e| e.kind == EventKind::TargetNew) {
+            new.push(n);
+        }
+        if !out.targets.is_empty() {
+            first.get_or_insert(n);
+        }
+    }
+    (new, first)
+}
+
+#[test]
+fn a_target_classified_before_the_clutter_map_knows_the_scene_is_tentative() {
+    let shapes = [Shape::person(10.0, 150.0, 1.5)];
+    let mut off = CoreConfig::default();
+    off.classify.clutter_level = 0.0;
+    let (new, first) = announcements(&mut Core::new(off, shape_model()), &shapes, 60);
+    assert_eq!(new.len(), 1);
+    assert!(new[0] < 20, "announced on frame {}", new[0]);
+    assert_eq!(first, Some(new[0]));
+    // The map learns for 40 frames: the walker, classified long before, is tentative
+    // (neither announced nor reported) until then.
+    let mut config = CoreConfig::default();
+    config.classify.clutter_warmup = 40;
+    let mut core = Core::new(config, shape_model());
+    let (new, first_late) = announcements(&mut core, &shapes, 60);
+    assert_eq!(new.len(), 1, "one announcement: {new:?}");
+    assert!((38..=45).contains(&new[0]), "announced on frame {}", new[0]);
+    assert_eq!(
+        first_late,
+        Some(new[0]),
+        "reported from its announcement on"
+    );
+    assert!(first.is_some_and(|f| f < new[0]));
+}

@@ -213,6 +213,27 @@ pub struct ClassifyConfig {
     /// from one frame to the next is another object now (two merged, or one split off):
     /// its class histogram, age and travel start again (vigil mode only; 0 disables).
     pub max_area_change: f32,
+    /// The clutter map (vigil mode): a potential target classified where at least this
+    /// many transient regions (potential targets dropped after a frame or a few, §3.1) were
+    /// dropped lately becomes a tentative track, announced only once it has gone
+    /// `clutter_reach` and out of the clutter. Swaying foliage drops transients over and
+    /// over in the same place; targets rarely do (0 disables).
+    pub clutter_level: f32,
+    /// Frames after which a transient counts half in the clutter map (its memory).
+    pub clutter_half_life: f32,
+    /// Frames the clutter map learns before it can tell clutter from a quiet place: a
+    /// target classified sooner is tentative.
+    pub clutter_warmup: u32,
+    /// Distance a tentative track must go from where it was made, as a share of the image
+    /// width, before it is announced.
+    pub clutter_reach: f32,
+}
+
+impl ClassifyConfig {
+    /// The clutter map's per-frame decay factor, from its half-life.
+    pub fn clutter_keep(&self) -> f32 {
+        0.5f32.powf(1.0 / self.clutter_half_life)
+    }
 }
 
 impl Default for ClassifyConfig {
@@ -224,6 +245,10 @@ impl Default for ClassifyConfig {
             min_straightness: 0.4,
             entry_vehicle_aspect: 0.75,
             max_area_change: 2.0,
+            clutter_level: 2.0,
+            clutter_half_life: 34.0,
+            clutter_warmup: 15,
+            clutter_reach: 0.03,
         }
     }
 }
@@ -441,6 +466,21 @@ impl CoreConfig {
             c.min_travel.is_finite() && unit(c.min_travel),
             "classify.min_travel",
             "must be 0 to 1 (share of the frame width)",
+        );
+        check(
+            c.clutter_level.is_finite() && c.clutter_level >= 0.0,
+            "classify.clutter_level",
+            "must be at least 0 (0 disables)",
+        );
+        check(
+            c.clutter_half_life.is_finite() && c.clutter_half_life >= 1.0,
+            "classify.clutter_half_life",
+            "must be at least 1 frame",
+        );
+        check(
+            c.clutter_reach.is_finite() && unit(c.clutter_reach),
+            "classify.clutter_reach",
+            "must be 0 to 1 (share of the image width)",
         );
         let t = &self.tracking;
         check(

@@ -10,6 +10,7 @@
 //! (§3), which promotes potential targets to tracked targets once classified.
 
 pub mod classifier;
+pub mod clutter;
 pub mod config;
 pub mod consistency;
 pub mod difference;
@@ -139,6 +140,8 @@ pub struct Core {
     claims: Vec<u8>,
     potentials: Vec<Potential>,
     next_potentials: Vec<Potential>,
+    /// Where transient motion regions were dropped lately (vigil mode).
+    clutter: clutter::ClutterMap,
     tracks: Vec<Track>,
     next_id: u64,
     sigma: Option<f32>,
@@ -174,6 +177,7 @@ impl Core {
             claims: Vec::new(),
             potentials: Vec::new(),
             next_potentials: Vec::new(),
+            clutter: clutter::ClutterMap::default(),
             tracks: Vec::new(),
             next_id: 1,
             sigma: None,
@@ -319,6 +323,7 @@ impl Core {
 
     fn allocate(&mut self, w: usize, h: usize) {
         let n = w * h;
+        self.clutter = clutter::ClutterMap::new(w, h);
         let b = &mut self.buf;
         b.width = w;
         b.height = h;
@@ -635,6 +640,7 @@ impl Core {
             if let Some(r) = m.region.filter(|_| !shared) {
                 self.tracks[i].shadow = self.shadows[r];
             }
+            self.confirm(i, seq);
             let t = &self.tracks[i];
             if t.reported {
                 for kind in ev.into_iter().flatten() {
@@ -714,6 +720,9 @@ impl Core {
         let t_class = cc.t_class;
         let min_straightness = cc.min_straightness;
         let max_area_change = if vigil { cc.max_area_change } else { 0.0 };
+        if vigil {
+            self.clutter.decay(cc.clutter_keep());
+        }
         self.next_potentials.clear();
         // Matched potential targets persist; unmatched ones were transient and are dropped.
         for (i, p) in self.potentials.drain(..).enumerate() {
@@ -731,6 +740,12 @@ impl Core {
                 p.shadow = self.shadows[j];
                 self.claims[j] = 1;
                 self.next_potentials.push(p);
+            } else if vigil {
+                // A fragment of a tracked target that vanishes is not clutter.
+                let r = &p.region;
+                if !self.tracks.iter().any(|t| t.contains(r.cx, r.cy, 8.0)) {
+                    self.clutter.add(r);
+                }
             }
         }
         // Unmatched free regions are new potential targets.
@@ -781,19 +796,60 @@ impl Core {
         );
         t.shadow = p.shadow;
         let vigil = self.config.mode == Mode::Vigil;
+        if vigil {
+            t.reported = !self.in_clutter(p.region.x0, p.region.y0, p.region.x1, p.region.y1);
+        }
         if vigil && self.config.background.smooth {
             t.report_inset = self.config.tracking.report_inset;
         }
         if vigil {
             t.image_size = (self.buf.width as f32, self.buf.height as f32);
         }
-        let target = snapshot(&mut self.spare_targets, &t);
+        if t.reported {
+            let target = snapshot(&mut self.spare_targets, &t);
+            self.output.events.push(Event {
+                kind: EventKind::TargetNew,
+                frame_seq: seq,
+                target: Some(target),
+            });
+        }
+        self.tracks.push(t);
+    }
+
+    /// True when a box `[x0, x1) x [y0, y1)` lies where clutter lives (vigil mode): the
+    /// clutter map counts `classify.clutter_level` transients there, or the map is still
+    /// too young (`classify.clutter_warmup`) to tell.
+    fn in_clutter(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> bool {
+        let cc = &self.config.classify;
+        cc.clutter_level > 0.0
+            && (self.clutter.frames() < cc.clutter_warmup
+                || self.clutter.level(x0, y0, x1, y1) >= cc.clutter_level)
+    }
+
+    /// A tentative track (born in clutter) is announced once it has gone somewhere
+    /// (`classify.clutter_reach` x image width from where it was made) and out of the
+    /// clutter: a fragment of foliage sways in place, and one whose template slides to a
+    /// neighbouring fragment is still in the crown.
+    fn confirm(&mut self, i: usize, seq: u64) {
+        let (w, h) = (self.buf.width, self.buf.height);
+        let t = &self.tracks[i];
+        if t.reported || t.lost || t.reach < self.config.classify.clutter_reach * w as f32 {
+            return;
+        }
+        let Some((x0, y0, x1, y1)) = t.pixel_box(w, h, 0) else {
+            return;
+        };
+        if self.in_clutter(x0 as u32, y0 as u32, x1 as u32, y1 as u32) {
+            return;
+        }
+        let t = &mut self.tracks[i];
+        t.reported = true;
+        let target = snapshot(&mut self.spare_targets, t);
         self.output.events.push(Event {
             kind: EventKind::TargetNew,
             frame_seq: seq,
             target: Some(target),
         });
-        self.tracks.push(t);
     }
 
     /// The background must not learn tracked targets (vigil mode): paint their boxes into

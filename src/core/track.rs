@@ -102,7 +102,8 @@ pub struct Track {
     traj_len: usize,
     traj_next: usize,
     dup_frames: u32,
-    /// The target has been announced (target.new) and is reported while classified.
+    /// The target has been announced (target.new) and is reported while classified; a
+    /// track born where clutter lives is tentative (not announced) until it leaves.
     pub reported: bool,
     pub lost: bool,
     /// This frame's match, between matching and updating.
@@ -461,10 +462,11 @@ impl Track {
         (x1 > x0 && y1 > y0).then_some((x0, y0, x1, y1))
     }
 
-    /// Reported when classified human or vehicle (clutter never is); in vigil mode only
+    /// Reported once announced (a tentative track born in clutter is not, until it proves
+    /// itself), when classified human or vehicle (clutter never is); in vigil mode only
     /// while its matches are good (a target coasting on a poor match is not shown).
     pub fn reportable(&self, vigil: bool) -> bool {
-        self.class != TargetClass::Other && (!vigil || self.since_good <= 1)
+        self.reported && self.class != TargetClass::Other && (!vigil || self.since_good <= 1)
     }
 
     /// The box as reported: shrunk by `report_inset` on each side and clipped to the image

@@ -29,7 +29,7 @@ const FLOORS: [(&str, f64, f64); 10] = [
     ("behind-pole", 0.61, 0.74),
     ("group", 0.13, 0.32),
     ("illumination-drift", 0.63, 0.70),
-    ("distant-targets", 0.44, 0.54),
+    ("distant-targets", 0.50, 0.56),
     ("light-switch", 0.71, 0.62),
 ];
 

@@ -319,7 +319,7 @@ impl Default for TrackingConfig {
             stop_speed: 0.3,
             stop_frames: 10,
             report_inset: 1.0,
-            min_reach_frames: 12,
+            min_reach_frames: 24,
             min_reach: 0.02,
             park_people: false,
         }

@@ -10,10 +10,11 @@
 //! (each miss of the first seed), `VIGIL_CLASSES=1` (matched predicted ids and classes per
 //! object), `VIGIL_NOSHADOW=1` (render without contact shadows), and `VIGIL_SHADOW`,
 //! `VIGIL_TCLASS`, `VIGIL_TRAVEL`, `VIGIL_STRAIGHT`, `VIGIL_JOIN`, `VIGIL_SPLIT`,
-//! `VIGIL_SPLIT_TALL`, `VIGIL_INSET` to override `background.shadow_ratio`,
-//! `classify.t_class`, `classify.min_travel`, `classify.min_straightness`,
-//! `regions.join_gap`, `regions.split_dip`, `regions.split_tall` and
-//! `tracking.report_inset`.
+//! `VIGIL_SPLIT_TALL`, `VIGIL_INSET`, `VIGIL_REACH`, `VIGIL_REACH_FRAMES`, `VIGIL_CLUTTER`
+//! to override `background.shadow_ratio`, `classify.t_class`, `classify.min_travel`,
+//! `classify.min_straightness`, `regions.join_gap`, `regions.split_dip`,
+//! `regions.split_tall`, `tracking.report_inset`, `tracking.min_reach`,
+//! `tracking.min_reach_frames` and `classify.clutter_level`.
 
 use std::collections::BTreeMap;
 
@@ -205,6 +206,15 @@ fn config() -> CoreConfig {
     }
     if let Some(v) = var("VIGIL_INSET") {
         cfg.tracking.report_inset = v;
+    }
+    if let Some(v) = var("VIGIL_REACH") {
+        cfg.tracking.min_reach = v;
+    }
+    if let Some(v) = var("VIGIL_REACH_FRAMES") {
+        cfg.tracking.min_reach_frames = v as u32;
+    }
+    if let Some(v) = var("VIGIL_CLUTTER") {
+        cfg.classify.clutter_level = v;
     }
     cfg
 }

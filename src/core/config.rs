@@ -293,7 +293,9 @@ pub struct TrackingConfig {
     pub report_inset: f32,
     /// A target tracked for `min_reach_frames` whose centre has not got `min_reach` x the
     /// image width from where it was first tracked, and that has not stopped, is lost:
-    /// fragments of swaying foliage stay in place (vigil mode only; 0 frames disables).
+    /// fragments of swaying foliage stay in place. Checked again every `min_reach_frames`,
+    /// against where the centre was at the check before (vigil mode only; 0 frames
+    /// disables).
     pub min_reach_frames: u32,
     /// See `min_reach_frames` (share of the image width).
     pub min_reach: f32,

@@ -741,9 +741,11 @@ impl Core {
                 self.claims[j] = 1;
                 self.next_potentials.push(p);
             } else if vigil {
-                // A fragment of a tracked target that vanishes is not clutter.
+                // A fragment of a tracked target that vanishes is not clutter; one beside
+                // a tentative track is (the track may be foliage itself).
                 let r = &p.region;
-                if !self.tracks.iter().any(|t| t.contains(r.cx, r.cy, 8.0)) {
+                let of_target = |t: &Track| t.reported && t.contains(r.cx, r.cy, 8.0);
+                if !self.tracks.iter().any(of_target) {
                     self.clutter.add(r);
                 }
             }

@@ -117,6 +117,8 @@ pub struct Track {
     /// since (px): swaying foliage that got past temporal consistency stays in place.
     origin: (f32, f32),
     pub reach: f32,
+    /// Box centre every `min_reach_frames` frames tracked.
+    checkpoint: (f32, f32),
     /// Frames tracked since the track was made.
     pub tracked: u32,
     /// Columns of the last matched region that are its cast shadow, left and right: the
@@ -263,6 +265,7 @@ impl Track {
             image_size: (0.0, 0.0),
             origin: bbox.centre(),
             reach: 0.0,
+            checkpoint: bbox.centre(),
             tracked: 0,
             shadow: (0, 0),
         };
@@ -387,19 +390,30 @@ impl Track {
         events
     }
 
-    /// True when the target has been tracked for `min_reach_frames` without its centre
-    /// getting `min_reach` x image width from where it was first tracked, and it has not
-    /// stopped: a fragment of swaying foliage, not a target going somewhere.
+    /// True when the target sways in place rather than going somewhere, checked every
+    /// `min_reach_frames` frames tracked, unless it has stopped: at the first check, its
+    /// centre has never got `min_reach` x image width from where it was first tracked; at
+    /// each later one, it has not got that far from where it was at the check before. A
+    /// fragment of foliage whose box jumps between leaf clumps may get that far once, at
+    /// its first frames, and then jitter in place for as long as the tree sways.
     fn sways_in_place(&mut self, tc: &TrackingConfig) -> bool {
         self.tracked = self.tracked.saturating_add(1);
         let (cx, cy) = self.bbox.centre();
         self.reach = self
             .reach
             .max((cx - self.origin.0).hypot(cy - self.origin.1));
-        tc.min_reach_frames > 0
-            && self.tracked >= tc.min_reach_frames
-            && self.motion != Motion::Stationary
-            && self.reach < tc.min_reach * self.image_size.0
+        let n = tc.min_reach_frames;
+        if n == 0 || self.tracked % n != 0 {
+            return false;
+        }
+        let r = tc.min_reach * self.image_size.0;
+        let (px, py) = std::mem::replace(&mut self.checkpoint, (cx, cy));
+        let stuck = if self.tracked == n {
+            self.reach < r
+        } else {
+            (cx - px).hypot(cy - py) < r
+        };
+        stuck && self.motion != Motion::Stationary
     }
 
     fn update_motion(&mut self, tc: &TrackingConfig) -> Option<EventKind> {

@@ -13,6 +13,9 @@ use super::regions::Region;
 /// Side of a cell of the map, in pixels.
 pub const CELL: usize = 8;
 
+/// A count below this is forgotten (one transient, ten half-lives on).
+pub const FORGOTTEN: f32 = 1.0 / 1024.0;
+
 /// Counts of transients per cell, decayed every frame.
 #[derive(Debug, Clone, Default)]
 pub struct ClutterMap {
@@ -35,11 +38,14 @@ impl ClutterMap {
         }
     }
 
-    /// Forgets: every count is multiplied by `keep` (0-1).
+    /// Forgets: every count is multiplied by `keep` (0-1). A count under [`FORGOTTEN`] is
+    /// 0: decayed for ever, counts would become subnormal floats, which the CPU multiplies
+    /// a hundred times slower (a quiet 1080p map then cost more than a millisecond a frame).
     pub fn decay(&mut self, keep: f32) {
         self.frames = self.frames.saturating_add(1);
         for c in &mut self.counts {
-            *c *= keep;
+            let v = *c * keep;
+            *c = if v < FORGOTTEN { 0.0 } else { v };
         }
     }
 
@@ -119,6 +125,19 @@ mod tests {
         m.decay(0.5);
         assert_eq!(m.level(10, 0, 12, 4), 1.0);
         assert_eq!(m.frames(), 1);
+    }
+
+    #[test]
+    fn counts_decay_to_zero_not_to_subnormals() {
+        let mut m = ClutterMap::new(16, 16);
+        m.add(&region(0, 0, 4, 4));
+        for _ in 0..20 {
+            m.decay(0.5);
+        }
+        assert!(m.counts.iter().all(|&c| c == 0.0));
+        m.add(&region(0, 0, 4, 4));
+        m.decay(0.5);
+        assert_eq!(m.level(0, 0, 4, 4), 0.5);
     }
 
     #[test]

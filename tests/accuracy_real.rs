@@ -104,8 +104,12 @@ fn hold_floor(clip: &str, s: &vigil::eval::Summary, mota_floor: f64) {
 #[test]
 fn tud_campus_and_pets09_tracking() {
     let Some(data) = data() else { return };
-    // Measured MOTA -0.086 and -0.060 (no person matched: every box is a false positive).
-    for (clip, mota_floor) in [("tud-campus", -0.12), ("pets09-s3mf1", -0.09)] {
+    // Measured MOTA -0.159 and -0.042 (no person matched: every box is a false positive).
+    // tud-campus was -0.103 before the foliage rule's limit went from 12 to 24 frames: a
+    // static region cut by the border, voted vehicle, is now reported for 21 frames before
+    // the rule drops it (57 false boxes instead of 37); the same change took cdnet-highway
+    // from -0.115 to -0.005 and distant-targets from 0.479 to 0.534 (docs/core.md, rule 10).
+    for (clip, mota_floor) in [("tud-campus", -0.19), ("pets09-s3mf1", -0.07)] {
         let s = score(&data, clip);
         hold_floor(clip, &s, mota_floor);
     }
@@ -154,7 +158,7 @@ fn cdnet_highway_motion_image_and_vehicles() {
     println!(
         "cdnet-highway motion image: precision {precision:.3} recall {recall:.3} F-measure {f:.3}"
     );
-    // Measured F-measure 0.620, MOTA -0.356.
-    assert!(f > 0.58, "F-measure {f:.3}");
-    hold_floor("cdnet-highway", &s, -0.40);
+    // Measured F-measure 0.592, MOTA -0.005.
+    assert!(f > 0.56, "F-measure {f:.3}");
+    hold_floor("cdnet-highway", &s, -0.05);
 }

@@ -35,6 +35,11 @@ die() {
 # --- prerequisites -------------------------------------------------------------------
 [ "$(id -u)" = 0 ] || die "needs root (apt-get, and qemu reading / for the guest's root)"
 command -v apt-get >/dev/null || die "needs a Debian-like system with apt-get"
+# The guest mounts fresh tmpfs on /tmp, /run and /dev/shm, which hide a repository there.
+case "$root/" in
+    /tmp/* | /run/* | /dev/shm/*)
+        die "the repository ($root) is under a directory the guest mounts afresh (/tmp, /run, /dev/shm); clone it elsewhere" ;;
+esac
 
 apt_install() {
     local missing=()

@@ -644,12 +644,8 @@ impl Core {
             let t = &self.tracks[i];
             if t.reported {
                 for kind in ev.into_iter().flatten() {
-                    let target = snapshot(&mut self.spare_targets, t);
-                    self.output.events.push(Event {
-                        kind,
-                        frame_seq: seq,
-                        target: Some(target),
-                    });
+                    let e = target_event(&mut self.spare_targets, kind, seq, t);
+                    self.output.events.push(e);
                 }
             }
         }
@@ -670,12 +666,8 @@ impl Core {
         }
         for t in &self.tracks {
             if t.lost && t.reported {
-                let target = snapshot(&mut self.spare_targets, t);
-                self.output.events.push(Event {
-                    kind: EventKind::TargetLost,
-                    frame_seq: seq,
-                    target: Some(target),
-                });
+                let e = target_event(&mut self.spare_targets, EventKind::TargetLost, seq, t);
+                self.output.events.push(e);
             }
         }
         // Lost tracks give their template buffers back for the next new track.
@@ -808,12 +800,8 @@ impl Core {
             t.image_size = (self.buf.width as f32, self.buf.height as f32);
         }
         if t.reported {
-            let target = snapshot(&mut self.spare_targets, &t);
-            self.output.events.push(Event {
-                kind: EventKind::TargetNew,
-                frame_seq: seq,
-                target: Some(target),
-            });
+            let e = target_event(&mut self.spare_targets, EventKind::TargetNew, seq, &t);
+            self.output.events.push(e);
         }
         self.tracks.push(t);
     }
@@ -846,12 +834,8 @@ impl Core {
         }
         let t = &mut self.tracks[i];
         t.reported = true;
-        let target = snapshot(&mut self.spare_targets, t);
-        self.output.events.push(Event {
-            kind: EventKind::TargetNew,
-            frame_seq: seq,
-            target: Some(target),
-        });
+        let e = target_event(&mut self.spare_targets, EventKind::TargetNew, seq, t);
+        self.output.events.push(e);
     }
 
     /// The background must not learn tracked targets (vigil mode): paint their boxes into
@@ -1150,6 +1134,15 @@ fn snapshot(spare: &mut Vec<Target>, t: &Track) -> Target {
     });
     t.write_target(&mut target);
     target
+}
+
+/// An event of frame `seq` about the track.
+fn target_event(spare: &mut Vec<Target>, kind: EventKind, seq: u64, t: &Track) -> Event {
+    Event {
+        kind,
+        frame_seq: seq,
+        target: Some(snapshot(spare, t)),
+    }
 }
 
 impl Default for Core {

@@ -170,6 +170,17 @@ pub struct RegionsConfig {
     pub split_min_height: u32,
 }
 
+impl RegionsConfig {
+    /// The split of regions into people side by side, as these keys set it.
+    pub fn dip_split(&self) -> super::regions::DipSplit {
+        super::regions::DipSplit {
+            tall: self.split_tall,
+            dip: self.split_dip,
+            min_height: self.split_min_height,
+        }
+    }
+}
+
 impl Default for RegionsConfig {
     fn default() -> Self {
         RegionsConfig {

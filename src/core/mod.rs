@@ -545,11 +545,7 @@ impl Core {
         if rc.split_dip <= 0.0 {
             return;
         }
-        let rule = regions::DipSplit {
-            tall: rc.split_tall,
-            dip: rc.split_dip,
-            min_height: rc.split_min_height,
-        };
+        let rule = rc.dip_split();
         let b = &self.buf;
         let frame_pixels = b.width * b.height;
         let model = &self.model;
@@ -1229,11 +1225,7 @@ mod tests {
     /// The regions of `img` after splitting by the default rule and the classifier.
     fn split(img: &[u8], w: usize) -> Vec<Region> {
         let cfg = CoreConfig::default().regions;
-        let rule = regions::DipSplit {
-            tall: cfg.split_tall,
-            dip: cfg.split_dip,
-            min_height: cfg.split_min_height,
-        };
+        let rule = cfg.dip_split();
         let model = ClassifierModel::builtin();
         let mut l = regions::Labeller::default();
         let mut out = Vec::new();
@@ -1293,11 +1285,7 @@ mod tests {
         let mut out = Vec::new();
         l.label(&img, w, 25, None, &mut out);
         let cfg = CoreConfig::default().regions;
-        let rule = regions::DipSplit {
-            tall: cfg.split_tall,
-            dip: cfg.split_dip,
-            min_height: cfg.split_min_height,
-        };
+        let rule = cfg.dip_split();
         l.split_at_dips(&mut out, None, &rule, |_, _| true);
         assert_eq!(out.len(), 1);
     }
@@ -1318,11 +1306,7 @@ mod tests {
         assert_eq!(whole.len(), 1);
         let mut cut = whole.clone();
         let cfg = CoreConfig::default().regions;
-        let rule = regions::DipSplit {
-            tall: cfg.split_tall,
-            dip: cfg.split_dip,
-            min_height: cfg.split_min_height,
-        };
+        let rule = cfg.dip_split();
         l.split_at_dips(&mut cut, Some(&img), &rule, |_, _| true);
         assert_eq!(cut.len(), 2, "the profile alone would cut it");
         let model = ClassifierModel::builtin();

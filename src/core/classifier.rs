@@ -8,6 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::regions::Region;
 use super::types::TargetClass;
 
 /// A region feature the classifier can use.
@@ -44,22 +45,16 @@ impl Features {
         }
     }
 
-    /// Features of a region of `area` pixels, `perimeter` crack length and a
-    /// `width x height` bounding box, in a frame of `frame_pixels`.
-    pub fn of_region(
-        area: u32,
-        perimeter: u32,
-        width: u32,
-        height: u32,
-        frame_pixels: usize,
-    ) -> Self {
-        let area_pct = 100.0 * area as f32 / frame_pixels.max(1) as f32;
-        let a = area.max(1) as f32;
+    /// Features of a motion region (its area, crack perimeter and bounding box) in a frame
+    /// of `frame_pixels`.
+    pub fn of_region(r: &Region, frame_pixels: usize) -> Self {
+        let area_pct = 100.0 * r.area as f32 / frame_pixels.max(1) as f32;
+        let a = r.area.max(1) as f32;
         Features {
             area: area_pct,
             log_area: area_pct.max(1e-6).ln(),
-            dispersedness: (perimeter as f32).powi(2) / a,
-            aspect: height as f32 / width.max(1) as f32,
+            dispersedness: (r.perimeter as f32).powi(2) / a,
+            aspect: r.height() as f32 / r.width().max(1) as f32,
         }
     }
 }

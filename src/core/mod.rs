@@ -516,7 +516,7 @@ impl Core {
         let (w, h) = (b.width as u32, b.height as u32);
         let entry_aspect = self.config.classify.entry_vehicle_aspect;
         for r in &self.regions {
-            let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), frame_pixels);
+            let f = Features::of_region(r, frame_pixels);
             let class = self.model.classify(&f);
             self.features.push(f);
             self.classes.push(class);
@@ -979,7 +979,7 @@ fn splits_into_people(
     pieces: &[Region],
 ) -> bool {
     let class = |r: &Region| {
-        let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), frame_pixels);
+        let f = Features::of_region(r, frame_pixels);
         model.classify(&f)
     };
     class(r) != TargetClass::Vehicle && pieces.iter().all(|p| class(p) == TargetClass::Human)
@@ -1170,7 +1170,7 @@ mod tests {
     fn border_cut_regions_vote_only_when_too_wide_for_a_person() {
         let size = (320, 240);
         let vote = |r: Region, class| {
-            let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), 320 * 240);
+            let f = Features::of_region(&r, 320 * 240);
             border_vote(&r, &f, class, size, 0.75)
         };
         use TargetClass::{Human, Other, Vehicle};
@@ -1188,7 +1188,7 @@ mod tests {
         assert_eq!(vote(region(100, 220, 140, 240), Vehicle), None);
         // 0 disables the rule.
         let r = region(0, 100, 40, 120);
-        let f = Features::of_region(r.area, r.perimeter, r.width(), r.height(), 320 * 240);
+        let f = Features::of_region(&r, 320 * 240);
         assert_eq!(border_vote(&r, &f, Human, size, 0.0), None);
     }
 
@@ -1310,13 +1310,7 @@ mod tests {
         l.split_at_dips(&mut cut, Some(&img), &rule, |_, _| true);
         assert_eq!(cut.len(), 2, "the profile alone would cut it");
         let model = ClassifierModel::builtin();
-        let f = Features::of_region(
-            whole[0].area,
-            whole[0].perimeter,
-            whole[0].width(),
-            whole[0].height(),
-            img.len(),
-        );
+        let f = Features::of_region(&whole[0], img.len());
         assert_eq!(model.classify(&f), TargetClass::Vehicle);
         assert_eq!(split(&img, w), whole);
     }

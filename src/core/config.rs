@@ -168,6 +168,22 @@ pub struct RegionsConfig {
     pub split_tall: f32,
     /// ...regions fewer rows high stay whole.
     pub split_min_height: u32,
+    /// Cut the static foreground from the sides of a moving region (vigil mode): columns
+    /// at a side with no moving pixel, at least this many of them, that look more like the
+    /// ground beyond them than like the moving piece. A walker in view when the background
+    /// was first learnt leaves a ghost where it stood, joined to it until it has walked
+    /// clear; the uniform back of a car, of which only the front moves, looks like the car
+    /// and stays. The cut side is learnt as a ghost unless a track holds it (0 disables).
+    pub static_min_width: u32,
+    /// ...and at least this share of the moving columns' span (0-1).
+    pub static_min_share: f32,
+    /// ...columns past the outermost moving pixel kept with the moving piece (the 3x3
+    /// smoothing's halo).
+    pub static_margin: u32,
+    /// ...not before the background has learnt this many frames since it was started or
+    /// relearnt (a light switch): until then it is mostly the running mean of the first
+    /// frames, a target in view then is smeared into it, and a side's look is no guide.
+    pub static_warmup: u32,
 }
 
 impl RegionsConfig {
@@ -177,6 +193,15 @@ impl RegionsConfig {
             tall: self.split_tall,
             dip: self.split_dip,
             min_height: self.split_min_height,
+        }
+    }
+
+    /// The cut of static sides from moving regions, as these keys set it.
+    pub fn static_split(&self) -> super::regions::StaticSplit {
+        super::regions::StaticSplit {
+            margin: self.static_margin,
+            min_width: self.static_min_width,
+            min_share: self.static_min_share,
         }
     }
 }
@@ -193,6 +218,10 @@ impl Default for RegionsConfig {
             split_dip: 0.35,
             split_tall: 0.5,
             split_min_height: 12,
+            static_min_width: 4,
+            static_min_share: 0.25,
+            static_margin: 1,
+            static_warmup: 12,
         }
     }
 }
@@ -457,6 +486,11 @@ impl CoreConfig {
         check(unit(r.join_gap), "regions.join_gap", "must be 0 to 1");
         check(unit(r.split_dip), "regions.split_dip", "must be 0 to 1");
         check(unit(r.split_tall), "regions.split_tall", "must be 0 to 1");
+        check(
+            unit(r.static_min_share),
+            "regions.static_min_share",
+            "must be 0 to 1",
+        );
         for (i, z) in r.ignore.iter().enumerate() {
             check(
                 z.width > 0 && z.height > 0,

@@ -503,8 +503,12 @@ impl Core {
         self.labeller
             .label(&b.motion, b.width, rc.min_area, support, &mut self.regions);
         if vigil {
-            self.learn_background();
+            // The background learns from the regions as labelled; the splits change
+            // what the core sees, and only the static sides cut change what it learns.
+            self.protect_regions();
             self.split_groups();
+            self.split_static_sides();
+            self.learn_background();
             let rc = &self.config.regions;
             let (gap, rows) = (rc.join_gap, rc.join_max_rows);
             if gap > 0.0 {
@@ -536,9 +540,24 @@ impl Core {
         self.claims.resize(self.regions.len(), 0);
     }
 
+    /// Cuts the static foreground from the sides of moving regions (vigil mode): ghosts
+    /// and stopped objects joined to a moving target.
+    fn split_static_sides(&mut self) {
+        let rc = &self.config.regions;
+        let b = &self.buf;
+        // While the background is still the running mean of its first frames, a target in
+        // view then is smeared into it and the appearance test is not to be trusted.
+        if rc.static_min_width == 0 || b.background_frames < rc.static_warmup {
+            return;
+        }
+        let (rule, min_area) = (rc.static_split(), rc.min_area);
+        self.labeller
+            .split_static_sides(&mut self.regions, &b.moving, &rule, min_area, &b.scur);
+    }
+
     /// Splits regions that hold several people side by side (vigil mode;
-    /// `regions.split_dip`): after the background has learnt (which sees the regions as
-    /// labelled) and before stacked regions are joined (pieces share no columns, so they
+    /// `regions.split_dip`): before static sides are cut (a walker beside its own ghost
+    /// is split at the dip between them) and before stacked regions are joined (pieces share no columns, so they
     /// are never joined back; a piece may be joined to its own legs).
     fn split_groups(&mut self) {
         let rc = &self.config.regions;
@@ -573,11 +592,9 @@ impl Core {
         }
     }
 
-    /// The background learns this frame (vigil mode; Collins et al. 2000): not where
-    /// pixels move, not in regions with motion in them (the whole target, not just its
-    /// moving edges), not in tracked targets' boxes; ghost regions (foreground without
-    /// motion, no track on them) at once.
-    fn learn_background(&mut self) {
+    /// Marks what the background must not learn this frame, from the regions as labelled
+    /// (vigil mode): regions with motion in them, and ghosts (no motion) to learn at once.
+    fn protect_regions(&mut self) {
         let b = &mut self.buf;
         let regions = &self.regions;
         self.labeller.paint(&mut b.protect, b.width, |i| {
@@ -587,6 +604,18 @@ impl Core {
                 difference::GHOST
             }
         });
+    }
+
+    /// The background learns this frame (vigil mode; Collins et al. 2000): not where
+    /// pixels move, not in regions with motion in them (the whole target, not just its
+    /// moving edges), not in tracked targets' boxes; ghost regions (foreground without
+    /// motion, no track on them) at once.
+    fn learn_background(&mut self) {
+        let b = &mut self.buf;
+        // The static side of a moving region is a ghost, or a stopped target a track
+        // holds (frozen, so not learnt).
+        self.labeller
+            .paint_static_sides(&mut b.protect, b.width, difference::GHOST);
         difference::learn_background(
             &b.scur,
             &b.moving,

@@ -114,6 +114,15 @@ pub struct Labeller {
     slot: Vec<u32>,
     /// Width of the last labelled image.
     width: usize,
+    /// For each output region, the index of the region [`Labeller::label`] gave that it
+    /// is (or is a piece of: splits append pieces, each the labelled region's pixels in
+    /// its columns).
+    origin: Vec<u32>,
+    /// The static sides the last [`Labeller::split_static_sides`] cut: (labelled region,
+    /// first column, end column).
+    static_sides: Vec<(u32, u32, u32)>,
+    /// Scratch: the outer edge of a static side, (row, column) per row.
+    edge: Vec<(u32, u32)>,
     /// Splitting scratch: a region's column counts (image width long), its cut columns,
     /// its pieces, and the clipped runs of a piece's previous and current row.
     cols: Vec<u32>,
@@ -121,6 +130,23 @@ pub struct Labeller {
     pieces: Vec<Region>,
     prev_row: Vec<(u32, u32)>,
     cur_row: Vec<(u32, u32)>,
+}
+
+/// Grey levels by which a static side must look more like the ground outside it than like
+/// the moving piece to be cut (sensor noise on the means of a few dozen pixels is well
+/// under this).
+const GROUND_MARGIN: f32 = 3.0;
+
+/// The split of a moving region from the static foreground at its sides
+/// ([`Labeller::split_static_sides`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticSplit {
+    /// Columns past the outermost moving pixel kept with the moving piece.
+    pub margin: u32,
+    /// A static side narrower than this many columns stays.
+    pub min_width: u32,
+    /// Nor one narrower than this share of the moving columns' span (0-1).
+    pub min_share: f32,
 }
 
 /// The split of a motion region into people at the dips of its vertical projection
@@ -221,6 +247,7 @@ impl Labeller {
         out.clear();
         self.runs.clear();
         self.parent.clear();
+        self.static_sides.clear();
         self.width = width;
         let mut prev_start = 0usize;
         let mut prev_end = 0usize;
@@ -298,6 +325,8 @@ impl Labeller {
                 out.push(a.region());
             }
         }
+        self.origin.clear();
+        self.origin.extend(0..out.len() as u32);
     }
 
     /// The cut columns of output region `o` (`r`) by `rule`, into `self.cuts` (empty when
@@ -312,8 +341,10 @@ impl Labeller {
         let cols = &mut self.cols[..w];
         cols.fill(0);
         for (run, &k) in self.runs.iter().zip(&self.slot) {
-            if self.acc[k as usize].out == o {
-                for c in &mut cols[run.x0 as usize - x0..run.x1 as usize - x0] {
+            // The region may be a piece of the labelled one: only its columns count.
+            let (a, b) = (run.x0.max(r.x0) as usize, run.x1.min(r.x1) as usize);
+            if self.acc[k as usize].out == o && a < b {
+                for c in &mut cols[a - x0..b - x0] {
                     *c += 1;
                 }
             }
@@ -409,8 +440,8 @@ impl Labeller {
         }
     }
 
-    /// Splits the regions of the last [`Labeller::label`] (`out`, as it returned them) at
-    /// the dips of their vertical projections by `rule`. A region is split only when
+    /// Splits the regions of the last [`Labeller::label`] (`out`, as it returned them or
+    /// as an earlier split left them) at the dips of their vertical projections by `rule`. A region is split only when
     /// `accept(region, pieces)` agrees (the caller checks that the pieces are people and
     /// the region is not a vehicle); its first piece takes its place and the others are
     /// appended. `support` is the image given to `label`. [`Labeller::paint`] still paints
@@ -425,21 +456,197 @@ impl Labeller {
         if self.cols.len() < self.width {
             self.cols.resize(self.width, 0);
         }
-        for o in 0..out.len() {
+        for o in 0..out.len().min(self.origin.len()) {
             let r = out[o];
             if r.height() < rule.min_height || r.width() < 3 {
                 continue;
             }
-            self.find_cuts(o as u32, &r, rule);
+            let from = self.origin[o];
+            self.find_cuts(from, &r, rule);
             if self.cuts.is_empty() {
                 continue;
             }
-            self.cut_pieces(o as u32, &r, support);
+            self.cut_pieces(from, &r, support);
             if self.pieces.len() < 2 || !accept(&r, &self.pieces) {
                 continue;
             }
             out[o] = self.pieces[0];
             out.extend_from_slice(&self.pieces[1..]);
+            self.origin.resize(out.len(), from);
+        }
+    }
+
+    /// Cuts from each moving region of the last [`Labeller::label`] (`out`, as it returned
+    /// them or as [`Labeller::split_at_dips`] left them) the columns at either side where
+    /// nothing moves (`support`, the image given to `label`): more than `margin` columns
+    /// past the outermost moving pixel, and at least `rule.min_width` columns and
+    /// `rule.min_share` x the moving columns' span wide. A walker present when the
+    /// background was first learnt leaves a ghost where it stood, joined to it until it
+    /// has walked clear; a car stopped beside a passing walker is joined to the walker.
+    /// The moving piece takes the region's place, static pieces of at least `min_area`
+    /// pixels are appended.
+    pub fn split_static_sides(
+        &mut self,
+        out: &mut Vec<Region>,
+        support: &[u8],
+        rule: &StaticSplit,
+        min_area: u32,
+        image: &[u8],
+    ) {
+        if self.cols.len() < self.width {
+            self.cols.resize(self.width, 0);
+        }
+        self.static_sides.clear();
+        for o in 0..out.len().min(self.origin.len()) {
+            let r = out[o];
+            if !r.is_moving() {
+                continue;
+            }
+            let from = self.origin[o];
+            self.static_cuts(from, &r, support, rule, image);
+            if self.cuts.is_empty() {
+                continue;
+            }
+            self.cut_pieces(from, &r, Some(support));
+            let mut moving = None;
+            for p in &self.pieces {
+                if p.support > 0 && moving.is_none() {
+                    moving = Some(*p);
+                } else if p.support == 0 && p.area >= min_area {
+                    out.push(*p);
+                    self.origin.push(from);
+                }
+            }
+            if let Some(m) = moving {
+                out[o] = m;
+            }
+        }
+    }
+
+    /// The cut columns of moving region `o` (`r`) by `rule`, into `self.cuts`.
+    fn static_cuts(
+        &mut self,
+        o: u32,
+        r: &Region,
+        support: &[u8],
+        rule: &StaticSplit,
+        image: &[u8],
+    ) {
+        self.cuts.clear();
+        let (x0, w) = (r.x0 as usize, r.width() as usize);
+        let cols = &mut self.cols[..w];
+        cols.fill(0);
+        let width = self.width;
+        for (run, &k) in self.runs.iter().zip(&self.slot) {
+            if self.acc[k as usize].out != o || run.support == 0 {
+                continue;
+            }
+            let (a, b) = (run.x0.max(r.x0) as usize, run.x1.min(r.x1) as usize);
+            let row = run.y as usize * width;
+            for x in a..b {
+                cols[x - x0] += u32::from(support[row + x] != 0);
+            }
+        }
+        let (Some(first), Some(last)) = (
+            cols.iter().position(|&c| c > 0),
+            cols.iter().rposition(|&c| c > 0),
+        ) else {
+            return;
+        };
+        let span = (last + 1 - first) as f32;
+        let wide = |n: usize| n >= rule.min_width as usize && n as f32 >= rule.min_share * span;
+        let m = rule.margin as usize;
+        let left = first.saturating_sub(m);
+        let right = (last + 1 + m).min(w);
+        let (moving_lo, moving_hi) = ((x0 + left) as u32, (x0 + right) as u32);
+        if wide(left)
+            && self.looks_like_ground(o, (r.x0, moving_lo), (moving_lo, moving_hi), true, image)
+        {
+            self.cuts.push(moving_lo);
+            self.static_sides.push((o, r.x0, moving_lo));
+        }
+        if wide(w - right)
+            && self.looks_like_ground(o, (moving_hi, r.x1), (moving_lo, moving_hi), false, image)
+        {
+            self.cuts.push(moving_hi);
+            self.static_sides.push((o, moving_hi, r.x1));
+        }
+    }
+
+    /// True when the image in region `o`'s columns `side` looks like the image just
+    /// outside the region beyond that side (`left`: its left side), more than like the
+    /// moving piece in columns `moving`: a ghost shows the ground it stands on, while the
+    /// uniform back of a car, which the differencing sees only the front of moving, looks
+    /// like the car. A side at the image border, with nothing outside to compare with,
+    /// is not cut.
+    fn looks_like_ground(
+        &mut self,
+        o: u32,
+        side: (u32, u32),
+        moving: (u32, u32),
+        left: bool,
+        image: &[u8],
+    ) -> bool {
+        let Some(inside) = self.mean_in(o, side, image) else {
+            return false;
+        };
+        let Some(piece) = self.mean_in(o, moving, image) else {
+            return false;
+        };
+        self.outer_edge(o, side.0, side.1, left);
+        let width = self.width;
+        let (mut sum, mut n) = (0u64, 0u64);
+        for &(y, x) in &self.edge {
+            for d in 2..4u32 {
+                let out = if left { x.checked_sub(d) } else { Some(x + d) };
+                if let Some(out) = out.filter(|&c| (c as usize) < width) {
+                    sum += u64::from(image[y as usize * width + out as usize]);
+                    n += 1;
+                }
+            }
+        }
+        if n == 0 {
+            return false;
+        }
+        let outside = sum as f32 / n as f32;
+        (inside - outside).abs() + GROUND_MARGIN < (inside - piece).abs()
+    }
+
+    /// The mean of `image` over labelled region `o`'s pixels in columns `cols`.
+    fn mean_in(&self, o: u32, cols: (u32, u32), image: &[u8]) -> Option<f32> {
+        let (mut sum, mut n) = (0u64, 0u64);
+        for (run, &k) in self.runs.iter().zip(&self.slot) {
+            let (a, b) = (run.x0.max(cols.0), run.x1.min(cols.1));
+            if self.acc[k as usize].out != o || a >= b {
+                continue;
+            }
+            let row = run.y as usize * self.width;
+            sum += image[row + a as usize..row + b as usize]
+                .iter()
+                .map(|&v| u64::from(v))
+                .sum::<u64>();
+            n += u64::from(b - a);
+        }
+        (n > 0).then(|| sum as f32 / n as f32)
+    }
+
+    /// The outer edge of labelled region `o`'s pixels in columns `lo..hi`, into
+    /// `self.edge`: per row, (row, column) of its leftmost pixel (`left`) or rightmost.
+    fn outer_edge(&mut self, o: u32, lo: u32, hi: u32, left: bool) {
+        self.edge.clear();
+        for (run, &k) in self.runs.iter().zip(&self.slot) {
+            let (a, b) = (run.x0.max(lo), run.x1.min(hi));
+            if self.acc[k as usize].out != o || a >= b {
+                continue;
+            }
+            match self.edge.last_mut() {
+                Some(e) if e.0 == run.y => {
+                    if !left {
+                        e.1 = b - 1;
+                    }
+                }
+                _ => self.edge.push((run.y, if left { a } else { b - 1 })),
+            }
         }
     }
 
@@ -455,6 +662,24 @@ impl Labeller {
             if v != 0 {
                 let y = r.y as usize;
                 img[y * width + r.x0 as usize..y * width + r.x1 as usize].fill(v);
+            }
+        }
+    }
+
+    /// Paints the pixels of the static sides the last [`Labeller::split_static_sides`]
+    /// cut with `value` (over what [`Labeller::paint`] painted there).
+    pub fn paint_static_sides(&self, img: &mut [u8], width: usize, value: u8) {
+        if self.static_sides.is_empty() {
+            return;
+        }
+        for (r, &k) in self.runs.iter().zip(&self.slot) {
+            let o = self.acc[k as usize].out;
+            for &(so, lo, hi) in &self.static_sides {
+                let (a, b) = (r.x0.max(lo), r.x1.min(hi));
+                if so == o && a < b {
+                    let y = r.y as usize * width;
+                    img[y + a as usize..y + b as usize].fill(value);
+                }
             }
         }
     }
@@ -505,6 +730,90 @@ mod tests {
         assert!((r[1].cx - 4.0).abs() < 1e-6 && (r[1].cy - 1.5).abs() < 1e-6);
         assert_eq!((r[2].area, r[2].perimeter, r[2].cx), (3, 8, 1.0));
         assert_eq!(regions(&img, 6, 3).len(), 2);
+    }
+
+    const CUT: StaticSplit = StaticSplit {
+        margin: 1,
+        min_width: 4,
+        min_share: 0.25,
+    };
+
+    #[test]
+    fn static_side_is_cut_from_a_moving_region() {
+        // A walker (columns 2..6, moving, grey 200) joined by a bridge row to its ghost
+        // (columns 6..14, foreground that does not move, showing the ground's grey 100).
+        let (w, h) = (20, 6);
+        let mut img = vec![0u8; w * h];
+        let mut moving = vec![0u8; w * h];
+        let mut image = vec![100u8; w * h];
+        for y in 0..h {
+            for x in 2..14 {
+                img[y * w + x] = u8::from(!(6..9).contains(&x) || y == h - 1);
+            }
+            moving[y * w + 2] = 1;
+            moving[y * w + 5] = 1;
+            image[y * w + 2..y * w + 6].fill(200);
+        }
+        let mut l = Labeller::default();
+        let mut out = Vec::new();
+        l.label(&img, w, 1, Some(&moving), &mut out);
+        assert_eq!(out.len(), 1);
+        l.split_static_sides(&mut out, &moving, &CUT, 1, &image);
+        // The moving piece keeps one column past its last moving pixel (column 6).
+        assert_eq!(out.len(), 2, "{out:?}");
+        assert_eq!((out[0].x0, out[0].x1, out[0].support), (2, 7, 12));
+        assert_eq!((out[0].area, out[0].y0, out[0].y1), (4 * 6 + 1, 0, 6));
+        assert_eq!((out[1].x0, out[1].x1, out[1].support), (7, 14, 0));
+        assert_eq!(out[1].area, 2 + 5 * 6);
+        // The static side is painted over what `paint` painted; the rest is left.
+        let mut canvas = vec![0u8; w * h];
+        l.paint(&mut canvas, w, |_| 1);
+        l.paint_static_sides(&mut canvas, w, 2);
+        for (i, (&c, &v)) in canvas.iter().zip(&img).enumerate() {
+            let want = if v == 0 {
+                0
+            } else if i % w >= 7 {
+                2
+            } else {
+                1
+            };
+            assert_eq!(c, want, "pixel {i}");
+        }
+        // A static side narrower than min_width, or than min_share x the moving span,
+        // stays.
+        for rule in [
+            StaticSplit {
+                min_width: 8,
+                ..CUT
+            },
+            StaticSplit {
+                min_share: 2.0,
+                ..CUT
+            },
+        ] {
+            l.label(&img, w, 1, Some(&moving), &mut out);
+            l.split_static_sides(&mut out, &moving, &rule, 1, &image);
+            assert_eq!(out.len(), 1);
+            assert_eq!((out[0].x0, out[0].x1), (2, 14));
+        }
+        // So does one that looks like the moving piece, not the ground beyond it: the
+        // uniform back of a car whose front alone moves.
+        let mut car = image.clone();
+        for y in 0..h {
+            car[y * w + 2..y * w + 14].fill(200);
+        }
+        l.label(&img, w, 1, Some(&moving), &mut out);
+        l.split_static_sides(&mut out, &moving, &CUT, 1, &car);
+        assert_eq!((out.len(), out[0].x0, out[0].x1), (1, 2, 14));
+        // A region with nothing moving is a ghost as a whole: it stays.
+        let still = vec![0u8; w * h];
+        l.label(&img, w, 1, Some(&still), &mut out);
+        l.split_static_sides(&mut out, &still, &CUT, 1, &image);
+        assert_eq!((out.len(), out[0].x0, out[0].x1), (1, 2, 14));
+        // A static side under min_area is dropped, not appended.
+        l.label(&img, w, 1, Some(&moving), &mut out);
+        l.split_static_sides(&mut out, &moving, &CUT, 100, &image);
+        assert_eq!((out.len(), out[0].x0, out[0].x1), (1, 2, 7));
     }
 
     #[test]
@@ -599,6 +908,92 @@ mod tests {
             let clear = (x..row.len()).find(|&i| row[i] == 0).unwrap_or(row.len());
             proptest::prop_assert_eq!(next_set(&row, x), set);
             proptest::prop_assert_eq!(next_clear(&row, x), clear);
+        }
+
+        /// The static sides cut are the columns a naive scan finds: beyond the outermost
+        /// moving pixel and the margin, when wide enough.
+        #[test]
+        fn static_cuts_match_a_column_scan(w in 4usize..40, h in 1usize..12, bits in proptest::collection::vec(proptest::bool::weighted(0.7), 480), moves in proptest::collection::vec(proptest::bool::weighted(0.1), 480), greys in proptest::collection::vec(0u8..=255, 480)) {
+            let img: Vec<u8> = bits[..w * h].iter().map(|&b| u8::from(b)).collect();
+            let moving: Vec<u8> = img.iter().zip(&moves).map(|(&v, &m)| v & u8::from(m)).collect();
+            // Moving pixels bright, the rest random and dark: some sides look like the ground.
+            let image: Vec<u8> = moving.iter().zip(&greys).map(|(&m, &g)| if m != 0 { 255 } else { g / 4 }).collect();
+            let mut l = Labeller::default();
+            let mut out = Vec::new();
+            l.label(&img, w, 1, Some(&moving), &mut out);
+            let before = out.clone();
+            l.split_static_sides(&mut out, &moving, &CUT, 1, &image);
+            let mut canvas = vec![0u8; w * h];
+            let mut owner = vec![usize::MAX; w * h];
+            l.paint(&mut canvas, w, |i| i as u8 + 1);
+            for (o, &c) in owner.iter_mut().zip(&canvas) {
+                if c > 0 {
+                    *o = c as usize - 1;
+                }
+            }
+            let mut sides = vec![0u8; w * h];
+            l.paint_static_sides(&mut sides, w, 1);
+            for (i, r) in before.iter().enumerate() {
+                let cols: Vec<bool> = (r.x0..r.x1)
+                    .map(|x| (0..h).any(|y| owner[y * w + x as usize] == i && moving[y * w + x as usize] != 0))
+                    .collect();
+                let first = cols.iter().position(|&c| c);
+                let last = cols.iter().rposition(|&c| c);
+                let mut want = vec![false; r.width() as usize];
+                // Mean grey of region i's pixels in columns lo..hi (offsets in the box).
+                let mean = |lo: usize, hi: usize| {
+                    let px: Vec<f32> = (0..h)
+                        .flat_map(|y| (lo..hi).map(move |c| (y, c)))
+                        .filter(|&(y, c)| owner[y * w + r.x0 as usize + c] == i)
+                        .map(|(y, c)| f32::from(image[y * w + r.x0 as usize + c]))
+                        .collect();
+                    (!px.is_empty()).then(|| px.iter().sum::<f32>() / px.len() as f32)
+                };
+                // The ground beyond a side: 2 and 3 pixels past its outermost pixel per row.
+                let outside = |lo: usize, hi: usize, left: bool| {
+                    let mut v = Vec::new();
+                    for y in 0..h {
+                        let xs: Vec<usize> = (lo..hi).filter(|&c| owner[y * w + r.x0 as usize + c] == i).map(|c| c + r.x0 as usize).collect();
+                        let Some(&x) = (if left { xs.first() } else { xs.last() }) else { continue };
+                        for d in 2..4 {
+                            let o = if left { x.checked_sub(d) } else { Some(x + d) };
+                            if let Some(o) = o.filter(|&o| o < w) {
+                                v.push(f32::from(image[y * w + o]));
+                            }
+                        }
+                    }
+                    (!v.is_empty()).then(|| v.iter().sum::<f32>() / v.len() as f32)
+                };
+                if let (true, Some(f), Some(e)) = (r.is_moving(), first, last) {
+                    let span = (e + 1 - f) as f32;
+                    let wide = |n: usize| n >= 4 && n as f32 >= 0.25 * span;
+                    let left = f.saturating_sub(1);
+                    let right = (e + 2).min(cols.len());
+                    let ground = |lo: usize, hi: usize, l: bool| match (mean(lo, hi), mean(left, right), outside(lo, hi, l)) {
+                        (Some(s), Some(p), Some(o)) => (s - o).abs() + GROUND_MARGIN < (s - p).abs(),
+                        _ => false,
+                    };
+                    if wide(left) && ground(0, left, true) {
+                        want[..left].fill(true);
+                    }
+                    if wide(cols.len() - right) && ground(right, cols.len(), false) {
+                        want[right..].fill(true);
+                    }
+                }
+                for y in 0..h {
+                    for (c, &cut) in want.iter().enumerate() {
+                        let p = y * w + r.x0 as usize + c;
+                        if owner[p] == i {
+                            proptest::prop_assert_eq!(sides[p] == 1, cut, "region {} pixel {}", i, p);
+                        }
+                    }
+                }
+                // The moving piece takes the region's place: none of it is cut.
+                if want.iter().any(|&c| c) {
+                    let m = out[i];
+                    proptest::prop_assert!(m.support == r.support && m.area < r.area);
+                }
+            }
         }
 
         /// A region's pieces between any cuts have the area, box, centroid, crack

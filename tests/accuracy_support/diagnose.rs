@@ -2,8 +2,9 @@
 //! misses split into "not reported yet" (before the first frame the object is matched at
 //! IoU 0.5), "gap" (no box overlaps it later), "small" and "large" (a box overlaps it at
 //! IoU under 0.5, smaller or larger than the truth), and the false boxes into those that
-//! overlap an object and those on nothing (ghosts, clutter). Matching is greedy per frame,
-//! so the split is approximate; the totals are `vigil::eval`'s.
+//! overlap an object and those on nothing (ghosts, clutter); last, the misses of objects
+//! under half visible (at the image border or behind another). Matching is greedy per
+//! frame, so the split is approximate; the totals are `vigil::eval`'s.
 //!
 //! `VIGIL_SEEDS` (default 101,102,103), `VIGIL_SCENES` (default all), `VIGIL_EARLY=1` (each
 //! object's first frame and first matched frame, first seed), `VIGIL_VERBOSE=1`
@@ -90,6 +91,9 @@ pub fn diagnose() {
                     if best.0 >= 0.5 {
                         continue;
                     }
+                    if g.visibility < 0.5 {
+                        agg[10] += 1;
+                    }
                     let early = first_pred.get(&g.id).is_none_or(|&fp| *f < fp);
                     if best.0 == 0.0 {
                         if early {
@@ -167,8 +171,19 @@ pub fn diagnose() {
             }
         }
         println!(
-            "{scene:22} MOTA {mota:6.3} IDF1 {idf1:.3} | GT {} FP {} FN {} IDSW {} | FN: unseen-early {} gap {} small {} large {} | FP: overlap {} none {} | boxes {}",
-            agg[0], agg[1], agg[2], agg[3], agg[4], agg[5], agg[6], agg[7], agg[8], agg[9], agg[11]
+            "{scene:22} MOTA {mota:6.3} IDF1 {idf1:.3} | GT {} FP {} FN {} IDSW {} | FN: unseen-early {} gap {} small {} large {} | FP: overlap {} none {} | boxes {} | FN vis<0.5 {}",
+            agg[0],
+            agg[1],
+            agg[2],
+            agg[3],
+            agg[4],
+            agg[5],
+            agg[6],
+            agg[7],
+            agg[8],
+            agg[9],
+            agg[11],
+            agg[10]
         );
         if scene != "clutter" {
             sum_mota += mota;

@@ -104,6 +104,54 @@ impl Acc {
     }
 }
 
+/// The runs of each labelled region, so that work on one region reads its runs only: run
+/// indices grouped by region (in raster order within each), and where each group starts.
+#[derive(Debug, Default)]
+struct RunIndex {
+    order: Vec<u32>,
+    start: Vec<u32>,
+}
+
+impl RunIndex {
+    /// Groups the runs by output region (`out` per run's accumulator; `u32::MAX` for
+    /// none), a counting sort that keeps raster order.
+    fn build(&mut self, slot: &[u32], acc: &[Acc], regions: usize) {
+        self.start.clear();
+        self.start.resize(regions + 1, 0);
+        for &k in slot {
+            let o = acc[k as usize].out;
+            if o != u32::MAX {
+                self.start[o as usize + 1] += 1;
+            }
+        }
+        for o in 0..regions {
+            self.start[o + 1] += self.start[o];
+        }
+        self.order.clear();
+        self.order.resize(self.start[regions] as usize, 0);
+        let mut next = std::mem::take(&mut self.start);
+        for (i, &k) in slot.iter().enumerate() {
+            let o = acc[k as usize].out;
+            if o != u32::MAX {
+                self.order[next[o as usize] as usize] = i as u32;
+                next[o as usize] += 1;
+            }
+        }
+        // `next[o]` is now where group o ends, which is where group o + 1 starts.
+        for o in (1..=regions).rev() {
+            next[o] = next[o - 1];
+        }
+        next[0] = 0;
+        self.start = next;
+    }
+
+    /// The run indices of output region `o`.
+    fn of(&self, o: u32) -> &[u32] {
+        let o = o as usize;
+        &self.order[self.start[o] as usize..self.start[o + 1] as usize]
+    }
+}
+
 /// Reusable buffers for labelling (no allocation once they have grown).
 #[derive(Debug, Default)]
 pub struct Labeller {
@@ -123,6 +171,8 @@ pub struct Labeller {
     static_sides: Vec<(u32, u32, u32)>,
     /// Scratch: the outer edge of a static side, (row, column) per row.
     edge: Vec<(u32, u32)>,
+    /// The runs of each output region of the last [`Labeller::label`].
+    index: RunIndex,
     /// Splitting scratch: a region's column counts (image width long), its cut columns,
     /// its pieces, and the clipped runs of a piece's previous and current row.
     cols: Vec<u32>,
@@ -327,6 +377,7 @@ impl Labeller {
         }
         self.origin.clear();
         self.origin.extend(0..out.len() as u32);
+        self.index.build(&self.slot, &self.acc, out.len());
     }
 
     /// The cut columns of output region `o` (`r`) by `rule`, into `self.cuts` (empty when
@@ -340,10 +391,11 @@ impl Labeller {
         let (x0, w) = (r.x0 as usize, r.width() as usize);
         let cols = &mut self.cols[..w];
         cols.fill(0);
-        for (run, &k) in self.runs.iter().zip(&self.slot) {
+        for &i in self.index.of(o) {
+            let run = &self.runs[i as usize];
             // The region may be a piece of the labelled one: only its columns count.
             let (a, b) = (run.x0.max(r.x0) as usize, run.x1.min(r.x1) as usize);
-            if self.acc[k as usize].out == o && a < b {
+            if a < b {
                 for c in &mut cols[a - x0..b - x0] {
                     *c += 1;
                 }
@@ -399,10 +451,8 @@ impl Labeller {
             self.prev_row.clear();
             self.cur_row.clear();
             let mut row_y = u32::MAX;
-            for (run, &k) in self.runs.iter().zip(&self.slot) {
-                if self.acc[k as usize].out != o {
-                    continue;
-                }
+            for &i in self.index.of(o) {
+                let run = &self.runs[i as usize];
                 let (x0, x1) = (run.x0.max(lo), run.x1.min(hi));
                 if x0 >= x1 {
                     continue;
@@ -537,8 +587,9 @@ impl Labeller {
         let cols = &mut self.cols[..w];
         cols.fill(0);
         let width = self.width;
-        for (run, &k) in self.runs.iter().zip(&self.slot) {
-            if self.acc[k as usize].out != o || run.support == 0 {
+        for &i in self.index.of(o) {
+            let run = &self.runs[i as usize];
+            if run.support == 0 {
                 continue;
             }
             let (a, b) = (run.x0.max(r.x0) as usize, run.x1.min(r.x1) as usize);
@@ -615,9 +666,10 @@ impl Labeller {
     /// The mean of `image` over labelled region `o`'s pixels in columns `cols`.
     fn mean_in(&self, o: u32, cols: (u32, u32), image: &[u8]) -> Option<f32> {
         let (mut sum, mut n) = (0u64, 0u64);
-        for (run, &k) in self.runs.iter().zip(&self.slot) {
+        for &i in self.index.of(o) {
+            let run = &self.runs[i as usize];
             let (a, b) = (run.x0.max(cols.0), run.x1.min(cols.1));
-            if self.acc[k as usize].out != o || a >= b {
+            if a >= b {
                 continue;
             }
             let row = run.y as usize * self.width;
@@ -634,9 +686,10 @@ impl Labeller {
     /// `self.edge`: per row, (row, column) of its leftmost pixel (`left`) or rightmost.
     fn outer_edge(&mut self, o: u32, lo: u32, hi: u32, left: bool) {
         self.edge.clear();
-        for (run, &k) in self.runs.iter().zip(&self.slot) {
+        for &i in self.index.of(o) {
+            let run = &self.runs[i as usize];
             let (a, b) = (run.x0.max(lo), run.x1.min(hi));
-            if self.acc[k as usize].out != o || a >= b {
+            if a >= b {
                 continue;
             }
             match self.edge.last_mut() {
@@ -669,14 +722,11 @@ impl Labeller {
     /// Paints the pixels of the static sides the last [`Labeller::split_static_sides`]
     /// cut with `value` (over what [`Labeller::paint`] painted there).
     pub fn paint_static_sides(&self, img: &mut [u8], width: usize, value: u8) {
-        if self.static_sides.is_empty() {
-            return;
-        }
-        for (r, &k) in self.runs.iter().zip(&self.slot) {
-            let o = self.acc[k as usize].out;
-            for &(so, lo, hi) in &self.static_sides {
+        for &(o, lo, hi) in &self.static_sides {
+            for &i in self.index.of(o) {
+                let r = &self.runs[i as usize];
                 let (a, b) = (r.x0.max(lo), r.x1.min(hi));
-                if so == o && a < b {
+                if a < b {
                     let y = r.y as usize * width;
                     img[y + a as usize..y + b as usize].fill(value);
                 }

@@ -11,11 +11,11 @@
 //! (each miss of the first seed), `VIGIL_CLASSES=1` (matched predicted ids and classes per
 //! object), `VIGIL_NOSHADOW=1` (render without contact shadows), and `VIGIL_SHADOW`,
 //! `VIGIL_TCLASS`, `VIGIL_TRAVEL`, `VIGIL_STRAIGHT`, `VIGIL_JOIN`, `VIGIL_SPLIT`,
-//! `VIGIL_SPLIT_TALL`, `VIGIL_INSET`, `VIGIL_REACH`, `VIGIL_REACH_FRAMES`, `VIGIL_CLUTTER`
-//! to override `background.shadow_ratio`, `classify.t_class`, `classify.min_travel`,
+//! `VIGIL_SPLIT_TALL`, `VIGIL_INSET`, `VIGIL_REACH`, `VIGIL_REACH_FRAMES`, `VIGIL_CLUTTER`,
+//! `VIGIL_STATIC` to override `background.shadow_ratio`, `classify.t_class`, `classify.min_travel`,
 //! `classify.min_straightness`, `regions.join_gap`, `regions.split_dip`,
 //! `regions.split_tall`, `tracking.report_inset`, `tracking.min_reach`,
-//! `tracking.min_reach_frames` and `classify.clutter_level`.
+//! `tracking.min_reach_frames`, `classify.clutter_level` and `regions.static_min_width`.
 
 use std::collections::BTreeMap;
 
@@ -230,6 +230,9 @@ fn config() -> CoreConfig {
     }
     if let Some(v) = var("VIGIL_CLUTTER") {
         cfg.classify.clutter_level = v;
+    }
+    if let Some(v) = var("VIGIL_STATIC") {
+        cfg.regions.static_min_width = v as u32;
     }
     cfg
 }

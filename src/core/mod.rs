@@ -540,8 +540,8 @@ impl Core {
         self.claims.resize(self.regions.len(), 0);
     }
 
-    /// Cuts the static foreground from the sides of moving regions (vigil mode): ghosts
-    /// and stopped objects joined to a moving target.
+    /// Cuts the static foreground from the sides of moving regions (vigil mode;
+    /// `regions.static_min_width`, off by default): ghosts joined to a moving target.
     fn split_static_sides(&mut self) {
         let rc = &self.config.regions;
         let b = &self.buf;
@@ -557,8 +557,9 @@ impl Core {
 
     /// Splits regions that hold several people side by side (vigil mode;
     /// `regions.split_dip`): before static sides are cut (a walker beside its own ghost
-    /// is split at the dip between them) and before stacked regions are joined (pieces share no columns, so they
-    /// are never joined back; a piece may be joined to its own legs).
+    /// is split at the dip between them) and before stacked regions are joined (pieces
+    /// share no columns, so they are never joined back; a piece may be joined to its own
+    /// legs).
     fn split_groups(&mut self) {
         let rc = &self.config.regions;
         if rc.split_dip <= 0.0 {

@@ -299,6 +299,9 @@ impl Labeller {
         self.parent.clear();
         self.static_sides.clear();
         self.width = width;
+        if self.cols.len() < width {
+            self.cols.resize(width, 0);
+        }
         let mut prev_start = 0usize;
         let mut prev_end = 0usize;
         for (y, row) in img.chunks_exact(width).enumerate() {
@@ -491,11 +494,11 @@ impl Labeller {
     }
 
     /// Splits the regions of the last [`Labeller::label`] (`out`, as it returned them or
-    /// as an earlier split left them) at the dips of their vertical projections by `rule`. A region is split only when
-    /// `accept(region, pieces)` agrees (the caller checks that the pieces are people and
-    /// the region is not a vehicle); its first piece takes its place and the others are
-    /// appended. `support` is the image given to `label`. [`Labeller::paint`] still paints
-    /// the regions as labelled.
+    /// as an earlier split left them) at the dips of their vertical projections by `rule`.
+    /// A region is split only when `accept(region, pieces)` agrees (the caller checks that
+    /// the pieces are people and the region is not a vehicle); its first piece takes its
+    /// place and the others are appended. `support` is the image given to `label`.
+    /// [`Labeller::paint`] still paints the regions as labelled.
     pub fn split_at_dips(
         &mut self,
         out: &mut Vec<Region>,
@@ -503,9 +506,6 @@ impl Labeller {
         rule: &DipSplit,
         mut accept: impl FnMut(&Region, &[Region]) -> bool,
     ) {
-        if self.cols.len() < self.width {
-            self.cols.resize(self.width, 0);
-        }
         for o in 0..out.len().min(self.origin.len()) {
             let r = out[o];
             if r.height() < rule.min_height || r.width() < 3 {
@@ -529,12 +529,12 @@ impl Labeller {
     /// Cuts from each moving region of the last [`Labeller::label`] (`out`, as it returned
     /// them or as [`Labeller::split_at_dips`] left them) the columns at either side where
     /// nothing moves (`support`, the image given to `label`): more than `margin` columns
-    /// past the outermost moving pixel, and at least `rule.min_width` columns and
-    /// `rule.min_share` x the moving columns' span wide. A walker present when the
+    /// past the outermost moving pixel, at least `rule.min_width` columns and
+    /// `rule.min_share` x the moving columns' span wide, and looking in `image` more like
+    /// the ground beyond them than like the moving piece. A walker present when the
     /// background was first learnt leaves a ghost where it stood, joined to it until it
-    /// has walked clear; a car stopped beside a passing walker is joined to the walker.
-    /// The moving piece takes the region's place, static pieces of at least `min_area`
-    /// pixels are appended.
+    /// has walked clear. The moving piece takes the region's place, static pieces of at
+    /// least `min_area` pixels are appended.
     pub fn split_static_sides(
         &mut self,
         out: &mut Vec<Region>,
@@ -543,10 +543,6 @@ impl Labeller {
         min_area: u32,
         image: &[u8],
     ) {
-        if self.cols.len() < self.width {
-            self.cols.resize(self.width, 0);
-        }
-        self.static_sides.clear();
         for o in 0..out.len().min(self.origin.len()) {
             let r = out[o];
             if !r.is_moving() {
@@ -609,16 +605,19 @@ impl Labeller {
         let m = rule.margin as usize;
         let left = first.saturating_sub(m);
         let right = (last + 1 + m).min(w);
+        let (cut_left, cut_right) = (wide(left), wide(w - right));
         let (moving_lo, moving_hi) = ((x0 + left) as u32, (x0 + right) as u32);
-        if wide(left)
-            && self.looks_like_ground(o, (r.x0, moving_lo), (moving_lo, moving_hi), true, image)
-        {
+        if !(cut_left || cut_right) {
+            return;
+        }
+        let Some(piece) = self.mean_in(o, (moving_lo, moving_hi), image) else {
+            return;
+        };
+        if cut_left && self.looks_like_ground(o, (r.x0, moving_lo), piece, true, image) {
             self.cuts.push(moving_lo);
             self.static_sides.push((o, r.x0, moving_lo));
         }
-        if wide(w - right)
-            && self.looks_like_ground(o, (moving_hi, r.x1), (moving_lo, moving_hi), false, image)
-        {
+        if cut_right && self.looks_like_ground(o, (moving_hi, r.x1), piece, false, image) {
             self.cuts.push(moving_hi);
             self.static_sides.push((o, moving_hi, r.x1));
         }
@@ -626,7 +625,7 @@ impl Labeller {
 
     /// True when the image in region `o`'s columns `side` looks like the image just
     /// outside the region beyond that side (`left`: its left side), more than like the
-    /// moving piece in columns `moving`: a ghost shows the ground it stands on, while the
+    /// moving piece (its mean grey `piece`): a ghost shows the ground it stands on, while the
     /// uniform back of a car, which the differencing sees only the front of moving, looks
     /// like the car. A side at the image border, with nothing outside to compare with,
     /// is not cut.
@@ -634,14 +633,11 @@ impl Labeller {
         &mut self,
         o: u32,
         side: (u32, u32),
-        moving: (u32, u32),
+        piece: f32,
         left: bool,
         image: &[u8],
     ) -> bool {
         let Some(inside) = self.mean_in(o, side, image) else {
-            return false;
-        };
-        let Some(piece) = self.mean_in(o, moving, image) else {
             return false;
         };
         self.outer_edge(o, side.0, side.1, left);

@@ -131,6 +131,42 @@ fn light_switch_makes_no_target() {
     assert_eq!(lighting, 1);
 }
 
+/// A camera that repeats frames (a driver or encoder filling in for a late sensor, here
+/// every third frame twice) changes nothing: a repeat is flagged and gives the last
+/// frame's targets again with no events, and every other frame gives what the clip
+/// without repeats gives. Differenced, a repeat shows nothing moving, and the walker, not
+/// yet a target, would be learnt into the background as a ghost.
+#[test]
+fn repeated_frames_are_skipped() {
+    let shapes = [
+        Shape::person(10.0, 150.0, 1.5),
+        Shape::car(300.0, 60.0, -2.5),
+    ];
+    let clean: Vec<Vec<_>> = run(&mut vigil_core(), &shapes, 100)
+        .into_iter()
+        .map(|t| t.into_iter().map(|(id, _, b)| (id, b)).collect())
+        .collect();
+    let both = clean.iter().filter(|t| t.len() == 2).count();
+    assert!(both >= 70, "both shapes tracked on {both} frames");
+    let mut core = vigil_core();
+    let mut seq = 0u64;
+    for (n, want) in clean.iter().enumerate() {
+        let copies = if n % 3 == 0 { 2 } else { 1 };
+        for copy in 0..copies {
+            let f = Frame::from_vec(W, H, render(W, H, &shapes, n as u32, 3, 0), seq).unwrap();
+            seq += 1;
+            let out = core.process(&f, &NoStopwatch).unwrap();
+            assert_eq!(out.stats.seq, f.seq());
+            assert_eq!(out.stats.repeated, copy == 1, "frame {n} copy {copy}");
+            if copy == 1 {
+                assert!(out.events.is_empty(), "frame {n}: {:?}", out.events);
+            }
+            let got: Vec<_> = out.targets.iter().map(|t| (t.id, t.bbox)).collect();
+            assert_eq!(&got, want, "frame {n} copy {copy}");
+        }
+    }
+}
+
 #[test]
 fn reset_previous_frame_keeps_tracks_and_makes_no_motion() {
     let shapes = [Shape::person(10.0, 150.0, 1.5)];

@@ -821,3 +821,44 @@ fn run_writes_the_mot_rows_replay_writes_for_the_same_clip() {
     assert_eq!(dropped, 0, "{s}");
     assert_eq!(got, want, "the same rows as replay, frame by frame");
 }
+
+#[test]
+fn repeated_camera_frames_are_counted_and_lose_nothing() {
+    // A clip whose every 4th frame comes twice, as from a camera that repeats a frame when
+    // its sensor is late: 40 frames, 10 repeats, 50 per play (the file loops).
+    let dir = tempfile::tempdir().unwrap();
+    let clip = dir.path().join("repeats.y4m");
+    let mut renderer =
+        Renderer::new("pedestrian-crossing", SEED, &RenderOptions::default()).unwrap();
+    let mut y4m = format!("YUV4MPEG2 W{W} H{H} F30:1 Ip A1:1 Cmono\n").into_bytes();
+    for i in 0..40 {
+        let (frame, _) = renderer.render(i).unwrap();
+        for _ in 0..if i % 4 == 0 { 2 } else { 1 } {
+            y4m.extend_from_slice(b"FRAME\n");
+            y4m.extend_from_slice(frame.data());
+        }
+    }
+    std::fs::write(&clip, y4m).unwrap();
+    let v = Vigil::start(clip.to_str().unwrap(), "[capture]\nqueue = 64\n");
+    let s = v.wait_status("a whole play of the clip", Duration::from_secs(30), |s| {
+        s["frame_seq"].as_u64() >= Some(55)
+    });
+    let frames = &s["frames"];
+    let (processed, repeated) = (
+        frames["processed"].as_u64().unwrap(),
+        frames["repeated"].as_u64().unwrap(),
+    );
+    assert_eq!(frames["dropped"], 0, "{s}");
+    // Every repeat of the first play, and of the second no more than one in 5 frames.
+    assert!(
+        repeated >= 10 && repeated <= 10 + (processed - 50) / 5 + 1,
+        "{s}"
+    );
+    let text = ureq::get(&format!("{}/metrics", v.base))
+        .call()
+        .unwrap()
+        .into_string()
+        .unwrap();
+    let metrics = parse_prometheus(&text);
+    assert!(metrics["vigil_frames_repeated_total"] >= 10.0, "{text}");
+}

@@ -55,6 +55,11 @@ pub(super) async fn metrics(State(state): State<AppState>) -> impl IntoResponse 
             &c.processed,
         ),
         (
+            "vigil_frames_repeated_total",
+            "Processed frames that repeated the previous one byte for byte (skipped by the core).",
+            &c.repeated,
+        ),
+        (
             "vigil_frames_dropped_total",
             "Frames dropped because the pipeline was behind.",
             &c.dropped,

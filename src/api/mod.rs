@@ -172,6 +172,7 @@ async fn status(State(state): State<AppState>) -> Json<serde_json::Value> {
         "frames": {
             "captured": Counters::get(&c.captured),
             "processed": Counters::get(&c.processed),
+            "repeated": Counters::get(&c.repeated),
             "dropped": Counters::get(&c.dropped),
             "corrupt": Counters::get(&c.corrupt),
             "driver_gaps": Counters::get(&c.driver_gaps),

@@ -263,12 +263,21 @@ impl Core {
         let t0 = clock.now_ns();
         self.check_size(frame)?;
         self.recycle_output();
-        self.output.stats = FrameStats {
-            seq: frame.seq(),
-            ..FrameStats::default()
-        };
         self.load_frame(frame);
         let seq = frame.seq();
+        if self.is_repeat() {
+            self.repeat(seq);
+            let total = clock.now_ns().saturating_sub(t0);
+            self.output.stats.times = StageTimes {
+                total_ns: total,
+                ..StageTimes::default()
+            };
+            return Ok(&self.output);
+        }
+        self.output.stats = FrameStats {
+            seq,
+            ..FrameStats::default()
+        };
 
         let ran = self.difference(seq);
         let t1 = clock.now_ns();
@@ -296,6 +305,26 @@ impl Core {
             total_ns: clock.now_ns().saturating_sub(t0),
         };
         Ok(&self.output)
+    }
+
+    /// True when the frame just loaded is the previous one again, byte for byte. Drivers
+    /// and encoders repeat a frame when the sensor is late (long exposure in low light, a
+    /// frame-rate conversion); a repeat shows nothing moving, so differencing it would
+    /// make every target look stopped and every potential target a ghost to be learnt.
+    /// The comparison stops at the first differing byte, in the first row of any frame
+    /// with sensor noise.
+    fn is_repeat(&self) -> bool {
+        let b = &self.buf;
+        b.history > 0 && b.cur == b.prev1
+    }
+
+    /// A repeated frame is no new frame: no stage runs and nothing is learnt or aged; the
+    /// output is the last frame's targets and stats again, under the new sequence number,
+    /// flagged `repeated`, with no events.
+    fn repeat(&mut self, seq: u64) {
+        self.output.stats.seq = seq;
+        self.output.stats.repeated = true;
+        self.fill_output();
     }
 
     fn check_size(&mut self, frame: &Frame) -> Result<(), CoreError> {

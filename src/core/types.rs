@@ -137,6 +137,9 @@ pub struct FrameStats {
     pub noise_sigma: f32,
     /// True when the global change guard fired on this frame.
     pub global_change: bool,
+    /// True when this frame was the previous one again, byte for byte (a driver or
+    /// encoder repeat): the core skipped it, and the other stats are the last frame's.
+    pub repeated: bool,
     pub potential_targets: u32,
     pub times: StageTimes,
 }

@@ -177,6 +177,9 @@ impl Pipeline {
             generation: self.generation,
         }));
         Counters::add(&self.shared.counters.processed, 1);
+        if output.stats.repeated {
+            Counters::add(&self.shared.counters.repeated, 1);
+        }
         let latency = Timestamp::now().mono.saturating_sub(ts.mono).as_nanos() as u64;
         self.shared.latency.observe(latency);
         if self.latencies.len() < LATENCY_WINDOW {

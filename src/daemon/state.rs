@@ -84,6 +84,9 @@ pub struct Counters {
     /// Lost by the driver before vigil saw them (sequence number gaps).
     pub driver_gaps: AtomicU64,
     pub processed: AtomicU64,
+    /// Processed frames that were the previous frame again, byte for byte (a driver or
+    /// encoder repeat): the core skipped them.
+    pub repeated: AtomicU64,
     /// Frames the core refused (size changed mid-stream).
     pub core_errors: AtomicU64,
     pub source_losses: AtomicU64,

@@ -8,98 +8,22 @@ use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use vigil::core::template::Planes;
-use vigil::core::{
-    ClassifierModel, Core, CoreConfig, StageTimes, Stopwatch, TargetClass, difference, morph,
-};
-use vigil::frame::Frame;
+use vigil::core::{CoreConfig, StageTimes, TargetClass, difference, morph};
 
-#[path = "../tests/core_shapes/mod.rs"]
-mod core_shapes;
+mod scene;
 
-use core_shapes::{Shape, render};
-
-struct Clock(Instant);
-
-impl Stopwatch for Clock {
-    fn now_ns(&self) -> u64 {
-        self.0.elapsed().as_nanos() as u64
-    }
-}
+use scene::{Clock, scene, thread_cpu_ns, warm_core};
 
 const SIZES: [(usize, usize); 4] = [(320, 240), (640, 480), (1280, 720), (1920, 1080)];
-const FRAMES: u32 = 24;
-
-fn scene(w: usize, h: usize) -> Vec<Frame> {
-    let k = w as f32 / 320.0;
-    let mut shapes = vec![
-        Shape::person(20.0, 150.0, 1.5),
-        Shape::person(200.0, 190.0, -1.2),
-        Shape::person(120.0, 110.0, 1.0),
-        Shape::person(280.0, 205.0, -1.6),
-        Shape::person(60.0, 90.0, 0.8),
-        Shape::car(60.0, 20.0, 2.0),
-        Shape::car(250.0, 50.0, -2.4),
-        Shape::car(150.0, 130.0, 1.8),
-    ];
-    for s in &mut shapes {
-        s.x *= k;
-        s.y *= k;
-        s.vx *= k;
-        s.w = (s.w as f32 * k) as u32;
-        s.h = (s.h as f32 * k) as u32;
-        s.bounce = true;
-    }
-    // Forward then backward, so cycling the frames is smooth motion.
-    let order = (0..FRAMES).chain((0..FRAMES).rev());
-    order
-        .enumerate()
-        .map(|(i, n)| Frame::from_vec(w, h, render(w, h, &shapes, n, 3, 0), i as u64).unwrap())
-        .collect()
-}
-
-/// CPU time of the calling thread so far (ns): the first field of Linux's
-/// `/proc/thread-self/schedstat`. It is brought up to date at each tick, so a sample of
-/// many frames is exact to a few milliseconds.
-fn thread_cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse().ok())
-        .expect("/proc/thread-self/schedstat (Linux) gives the thread's CPU time")
-}
-
-fn model() -> ClassifierModel {
-    ClassifierModel::from_toml_str(
-        r#"
-features = ["log_area", "aspect"]
-reject_distance = 4.0
-[[class]]
-class = "human"
-mean = [-1.0, 2.6]
-covariance = [[0.5, 0.0], [0.0, 0.5]]
-[[class]]
-class = "vehicle"
-mean = [0.4, 0.47]
-covariance = [[0.5, 0.0], [0.0, 0.03]]
-"#,
-    )
-    .unwrap()
-}
-
-/// A core that has run the scene long enough to track its targets.
-fn warm_core(config: &CoreConfig, frames: &[Frame]) -> Core {
-    let mut core = Core::new(config.clone(), model());
-    let clock = Clock(Instant::now());
-    for _ in 0..3 {
-        for f in frames {
-            core.process(f, &clock).unwrap();
-        }
-    }
-    core
-}
 
 fn bench_core(c: &mut Criterion) {
+    // The default beside itself without the cut of static sides (docs/core.md, rule 16),
+    // so the cut's cost is measured side by side in one run.
+    let mut static_off = CoreConfig::default();
+    static_off.regions.static_min_width = 0;
     for (mode, config) in [
         ("vigil", CoreConfig::default()),
+        ("vigil-static-off", static_off),
         ("paper", CoreConfig::paper()),
     ] {
         let mut group = c.benchmark_group(format!("core-{mode}"));

@@ -173,8 +173,8 @@ pub struct RegionsConfig {
     /// ground beyond them than like the moving piece. A walker in view when the background
     /// was first learnt leaves a ghost where it stood, joined to it until it has walked
     /// clear; the uniform back of a car, of which only the front moves, looks like the car
-    /// and stays. The cut side is learnt as a ghost unless a track holds it. 0 (the
-    /// default) turns it off: it costs about 30 % more CPU (docs/core.md, rule 16).
+    /// and stays. The cut side is learnt as a ghost unless a track holds it. 0 turns it
+    /// off (docs/core.md, rule 16).
     pub static_min_width: u32,
     /// ...and at least this share of the moving columns' span (0-1).
     pub static_min_share: f32,
@@ -219,7 +219,7 @@ impl Default for RegionsConfig {
             split_dip: 0.35,
             split_tall: 0.5,
             split_min_height: 12,
-            static_min_width: 0,
+            static_min_width: 4,
             static_min_share: 0.25,
             static_margin: 1,
             static_warmup: 12,

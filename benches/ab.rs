@@ -6,7 +6,8 @@
 //! apart. Prints, per size, each side's per-frame CPU time (median over loops of the scene)
 //! and the median and range of the per-loop ratios.
 //!
-//! `cargo bench --bench ab` (any arguments are ignored).
+//! `cargo bench --bench ab` (other arguments are ignored). Run by `cargo test`, which passes
+//! no `--bench`, it checks that it runs: one loop at 320x240.
 
 use std::time::Instant;
 
@@ -18,6 +19,8 @@ mod scene;
 use scene::{Clock, scene, thread_cpu_ns, warm_core};
 
 const SIZES: [(usize, usize); 2] = [(640, 480), (1920, 1080)];
+/// The size and loops of the check under `cargo test`.
+const CHECK: ((usize, usize), usize) = ((320, 240), 1);
 /// Loops of the scene per size.
 const LOOPS: usize = 12;
 
@@ -41,15 +44,21 @@ fn median(v: &mut [f64]) -> f64 {
 }
 
 fn main() {
+    let bench = std::env::args().any(|a| a == "--bench");
+    let (sizes, n_loops) = if bench {
+        (&SIZES[..], LOOPS)
+    } else {
+        (std::slice::from_ref(&CHECK.0), CHECK.1)
+    };
     for (name, config) in variants() {
-        for &(w, h) in &SIZES {
+        for &(w, h) in sizes {
             let frames = scene(w, h);
             let clock = Clock(Instant::now());
             let mut a = warm_core(&CoreConfig::default(), &frames);
             let mut b = warm_core(&config, &frames);
             // Per loop and side: CPU ns and targets, summed over the loop's frames.
-            let mut loops = vec![[(0u64, 0usize); 2]; LOOPS];
-            for (n, frame) in (0..LOOPS).flat_map(|l| frames.iter().map(move |f| (l, f))) {
+            let mut loops = vec![[(0u64, 0usize); 2]; n_loops];
+            for (n, frame) in (0..n_loops).flat_map(|l| frames.iter().map(move |f| (l, f))) {
                 let sides = loops.get_mut(n).unwrap();
                 let (first, second) = if frame.seq() % 2 == 0 { (0, 1) } else { (1, 0) };
                 for side in [first, second] {
@@ -65,7 +74,7 @@ fn main() {
                     .map(|l| l[side].0 as f64 / 1e6 / frames.len() as f64)
                     .collect();
                 let targets = loops.iter().map(|l| l[side].1).sum::<usize>() as f64
-                    / (LOOPS * frames.len()) as f64;
+                    / (n_loops * frames.len()) as f64;
                 (median(&mut ms), targets)
             };
             let (ca, ta) = per_frame(0);

@@ -16,7 +16,7 @@ use vigil::frame::Frame;
 
 mod scene;
 
-use scene::{Clock, scene, thread_cpu_ns, warm_core};
+use scene::{Clock, scene, static_off, thread_cpu_ns, warm_core};
 
 const SIZES: [(usize, usize); 2] = [(640, 480), (1920, 1080)];
 /// The size and loops of the check under `cargo test`.
@@ -26,9 +26,7 @@ const LOOPS: usize = 12;
 
 /// The options compared with the default, each with its name.
 fn variants() -> Vec<(&'static str, CoreConfig)> {
-    let mut static_off = CoreConfig::default();
-    static_off.regions.static_min_width = 0;
-    vec![("static-off", static_off)]
+    vec![("static-off", static_off())]
 }
 
 /// One frame on one core: (CPU ns, targets).

@@ -12,18 +12,16 @@ use vigil::core::{CoreConfig, StageTimes, TargetClass, difference, morph};
 
 mod scene;
 
-use scene::{Clock, scene, thread_cpu_ns, warm_core};
+use scene::{Clock, scene, static_off, thread_cpu_ns, warm_core};
 
 const SIZES: [(usize, usize); 4] = [(320, 240), (640, 480), (1280, 720), (1920, 1080)];
 
 fn bench_core(c: &mut Criterion) {
-    // The default beside itself without the cut of static sides (docs/core.md, rule 16),
-    // so the cut's cost is measured side by side in one run.
-    let mut static_off = CoreConfig::default();
-    static_off.regions.static_min_width = 0;
+    // The default beside itself without the cut of static sides, so the cut's cost is
+    // measured side by side in one run.
     for (mode, config) in [
         ("vigil", CoreConfig::default()),
-        ("vigil-static-off", static_off),
+        ("vigil-static-off", static_off()),
         ("paper", CoreConfig::paper()),
     ] {
         let mut group = c.benchmark_group(format!("core-{mode}"));

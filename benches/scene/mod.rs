@@ -23,7 +23,7 @@ impl Stopwatch for Clock {
 /// Frames per leg of the scene's loop. Long enough for the targets to cross much of the
 /// frame: on short legs the uniform cars come back over the same ground every second and
 /// their bodies are learnt into the background, a load no real scene gives.
-pub const FRAMES: u32 = 96;
+const FRAMES: u32 = 96;
 
 pub fn scene(w: usize, h: usize) -> Vec<Frame> {
     let k = w as f32 / 320.0;
@@ -77,6 +77,14 @@ covariance = [[0.5, 0.0], [0.0, 0.03]]
 "#,
     )
     .unwrap()
+}
+
+/// The default core without the cut of static sides (docs/core.md, rule 16), whose cost
+/// both benches measure beside the default.
+pub fn static_off() -> CoreConfig {
+    let mut config = CoreConfig::default();
+    config.regions.static_min_width = 0;
+    config
 }
 
 /// A core that has run the scene long enough to track its targets.

@@ -450,8 +450,8 @@ const MAX_ROWS: usize = 128;
 /// the reference.
 const MAX_ROW_BYTES: usize = 4096;
 /// Rows [`Gathered`] keeps, and their most bytes.
-const CACHE_ROWS: usize = 64;
-const CACHE_ROW_BYTES: usize = 128;
+const CACHE_ROWS: usize = 256;
+const CACHE_ROW_BYTES: usize = 256;
 
 /// Image rows as lane jobs gather them, for one search. The coarse pass meets each image
 /// row from several search rows (`y = top + dy + j step`), so short gathered rows are kept
@@ -574,9 +574,62 @@ impl Layout {
     }
 
     /// Gathers the phases in use of `row` from `left` into `out` (pixels past the row end
-    /// read as 0: only spare lanes reach them).
+    /// read as 0: only spare lanes reach them). Strides up to 8 (every template of up to
+    /// 16 samples a side per 8 pixels of step) are deinterleaved with the stride known to
+    /// the compiler; bit for bit [`Layout::gather_reference`].
     fn gather(&self, row: &[u8], left: usize, out: &mut [u8]) {
         let row = &row[left..];
+        match self.stride {
+            1 => {
+                let n = self.len.min(row.len());
+                out[..n].copy_from_slice(&row[..n]);
+                out[n..self.len].fill(0);
+            }
+            2 => self.deinterleave::<2>(row, out),
+            3 => self.deinterleave::<3>(row, out),
+            4 => self.deinterleave::<4>(row, out),
+            5 => self.deinterleave::<5>(row, out),
+            6 => self.deinterleave::<6>(row, out),
+            7 => self.deinterleave::<7>(row, out),
+            8 => self.deinterleave::<8>(row, out),
+            _ => self.gather_reference(row, out),
+        }
+    }
+
+    /// [`Layout::gather`] for stride `S`: whole groups of `S` pixels split into the
+    /// phases, then the last partial group and zeros.
+    #[inline(always)]
+    fn deinterleave<const S: usize>(&self, row: &[u8], out: &mut [u8]) {
+        let len = self.len;
+        let whole = (row.len() / S).min(len);
+        let groups = row[..whole * S].chunks_exact(S);
+        if self.phases == (1 << S) - 1 {
+            // Every phase in use (an odd step): one pass over the row.
+            let mut phases = out[..S * len].chunks_exact_mut(len);
+            let ph: [&mut [u8]; S] = std::array::from_fn(|_| phases.next().unwrap_or_default());
+            for (n, g) in groups.enumerate() {
+                for q in 0..S {
+                    ph[q][n] = g[q];
+                }
+            }
+        } else {
+            for q in (0..S).filter(|&q| self.phases & (1 << q) != 0) {
+                let dst = &mut out[q * len..][..whole];
+                for (d, g) in dst.iter_mut().zip(groups.clone()) {
+                    *d = g[q];
+                }
+            }
+        }
+        for q in (0..S).filter(|&q| self.phases & (1 << q) != 0) {
+            for n in whole..len {
+                out[q * len + n] = row.get(n * S + q).copied().unwrap_or(0);
+            }
+        }
+    }
+
+    /// [`Layout::gather`] from `row`'s patch edge, phase by phase with a stepping
+    /// iterator: the reference, and the path for strides over 8.
+    fn gather_reference(&self, row: &[u8], out: &mut [u8]) {
         if self.stride == 1 {
             let n = self.len.min(row.len());
             out[..n].copy_from_slice(&row[..n]);
@@ -694,36 +747,57 @@ impl LaneJob<'_> {
         }
     }
 
+    /// The AVX2 lanes: the sums of [`LaneJob::lanes`] with 8 lanes to a vector, each
+    /// vector lane doing the scalar lane's multiplies and adds in its order (no fused
+    /// multiply-add), so the result is bit for bit the same.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn run_avx2<const N: usize>(&self, row: &mut Gathered, out: &mut [f32; MAX_LANES]) {
-        self.lanes::<N>(row, out);
+    fn run_avx2<const N: usize>(&self, gathered: &mut Gathered, out: &mut [f32; MAX_LANES]) {
+        use std::arch::x86_64::*;
+        let zero = _mm256_setzero_ps();
+        let (mut si, mut sii, mut sti) = ([zero; 2], [zero; 2], [zero; 2]);
+        // Lanes past `N` (to the vector's end) score positions that are ignored.
+        let vectors = N.div_ceil(8);
+        self.for_each_row(gathered, |samples, pixels, fine| {
+            for s in samples {
+                let at = if fine { s.x } else { s.coarse_at } as usize;
+                // Every sample's lanes have MAX_LANES pixels in the row (see `Layout`).
+                let px = &pixels[at..][..MAX_LANES];
+                // SAFETY: `px` is 16 readable bytes.
+                let bytes = unsafe { _mm_loadu_si128(px.as_ptr().cast()) };
+                let (w, wt) = (_mm256_set1_ps(s.w), _mm256_set1_ps(s.wt));
+                for h in 0..vectors {
+                    let b = if h == 0 {
+                        bytes
+                    } else {
+                        _mm_srli_si128::<8>(bytes)
+                    };
+                    let v = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(b));
+                    let wv = _mm256_mul_ps(w, v);
+                    si[h] = _mm256_add_ps(si[h], wv);
+                    sii[h] = _mm256_add_ps(sii[h], _mm256_mul_ps(wv, v));
+                    sti[h] = _mm256_add_ps(sti[h], _mm256_mul_ps(wt, v));
+                }
+            }
+        });
+        let spill = |v: [__m256; 2]| {
+            let mut a = [0f32; MAX_LANES];
+            // SAFETY: `a` is 16 writable floats.
+            unsafe {
+                _mm256_storeu_ps(a.as_mut_ptr(), v[0]);
+                _mm256_storeu_ps(a.as_mut_ptr().add(8), v[1]);
+            }
+            a
+        };
+        self.finish::<N>((&spill(si), &spill(sii), &spill(sti)), out);
     }
 
     /// The sums of every lane, each in the reference's sample order. Multiplies and adds
     /// stay separate (Rust never fuses them), so every lane is bit for bit the reference.
-    #[inline(always)]
     fn lanes<const N: usize>(&self, gathered: &mut Gathered, out: &mut [f32; MAX_LANES]) {
-        let p = self.p;
-        let fine = self.layout.stride == 1;
-        // One-pixel lanes read the image row itself when every lane's pixels are in it.
-        let direct = fine && self.left + self.layout.len <= p.width;
-        let in_image = |j: usize| {
-            let y = self.top + j as i32 * self.step;
-            (y >= 0 && y < p.height as i32).then_some(y as usize)
-        };
-        let (mut si, mut sii, mut sti) = ([0f32; N], [0f32; N], [0f32; N]);
-        for j in 0..self.rows {
-            let Some(y) = in_image(j) else {
-                continue;
-            };
-            let row = &p.image[y * p.width..][..p.width];
-            let pixels: &[u8] = if direct {
-                &row[self.left..]
-            } else {
-                gathered.get(y, self.left, self.layout, row)
-            };
-            for s in self.samples.row(j) {
+        let (mut si, mut sii, mut sti) = ([0f32; MAX_LANES], [0f32; MAX_LANES], [0f32; MAX_LANES]);
+        self.for_each_row(gathered, |samples, pixels, fine| {
+            for s in samples {
                 let at = if fine { s.x } else { s.coarse_at } as usize;
                 let px = &pixels[at..][..N];
                 for k in 0..N {
@@ -734,15 +808,54 @@ impl LaneJob<'_> {
                     sti[k] += s.wt * v;
                 }
             }
+        });
+        self.finish::<N>((&si, &sii, &sti), out);
+    }
+
+    /// Calls `f` with each template row in the image: its samples, the image row's pixels
+    /// as the samples read them (the row itself for one-pixel lanes when every lane's
+    /// pixels are in it, else gathered by the layout), and whether the lanes are one pixel
+    /// apart.
+    #[inline(always)]
+    fn for_each_row(&self, gathered: &mut Gathered, mut f: impl FnMut(&[Sample], &[u8], bool)) {
+        let p = self.p;
+        let fine = self.layout.stride == 1;
+        let direct = fine && self.left + self.layout.len <= p.width;
+        for j in 0..self.rows {
+            let Some(y) = self.in_image(j) else {
+                continue;
+            };
+            let row = &p.image[y * p.width..][..p.width];
+            let pixels: &[u8] = if direct {
+                &row[self.left..]
+            } else {
+                gathered.get(y, self.left, self.layout, row)
+            };
+            f(self.samples.row(j), pixels, fine);
         }
-        // The template-only sums, in the same sample order (apart from the lanes, so no
-        // lane waits on their chain of adds): once per search when every row is in the
-        // image.
-        let (sw, st, stt) = if (0..self.rows).all(|j| in_image(j).is_some()) {
+    }
+
+    /// Image row of template row `j`, if it is in the image.
+    #[inline(always)]
+    fn in_image(&self, j: usize) -> Option<usize> {
+        let y = self.top + j as i32 * self.step;
+        (y >= 0 && y < self.p.height as i32).then_some(y as usize)
+    }
+
+    /// Each lane's NCC from its image sums and the template-only sums, these in the same
+    /// sample order (apart from the lanes, so no lane waits on their chain of adds): once
+    /// per search when every row is in the image.
+    #[inline(always)]
+    fn finish<const N: usize>(
+        &self,
+        (si, sii, sti): (&[f32; MAX_LANES], &[f32; MAX_LANES], &[f32; MAX_LANES]),
+        out: &mut [f32; MAX_LANES],
+    ) {
+        let (sw, st, stt) = if (0..self.rows).all(|j| self.in_image(j).is_some()) {
             self.samples.totals
         } else {
             let (mut sw, mut st, mut stt) = (0f32, 0f32, 0f32);
-            for j in (0..self.rows).filter(|&j| in_image(j).is_some()) {
+            for j in (0..self.rows).filter(|&j| self.in_image(j).is_some()) {
                 for s in self.samples.row(j) {
                     sw += s.w;
                     st += s.wt;
@@ -911,6 +1024,34 @@ mod tests {
                 let fast = t.search_with(p, left + shift, top, radius, level);
                 proptest::prop_assert_eq!(fast.0.to_bits(), reference.0.to_bits(), "{:?}", level);
                 proptest::prop_assert_eq!((fast.1, fast.2), (reference.1, reference.2));
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// Each stride's deinterleaving gathers what the stepping reference gathers, for
+        /// every mix of phases in use, near the row's end too.
+        #[test]
+        fn gather_matches_reference(
+            stride in 1usize..12,
+            cols in 1u32..30,
+            step in 1u32..20,
+            xs in proptest::collection::vec(0u32..30, 1..30),
+            row in proptest::collection::vec(0u8..=255, 1..700),
+            left in 0usize..700,
+        ) {
+            let samples: Vec<Sample> = xs
+                .iter()
+                .map(|&i| Sample { x: (i % cols) * step, ..Sample::default() })
+                .collect();
+            let layout = Layout::new(stride, cols, step, &samples);
+            let left = left % row.len();
+            let (mut fast, mut reference) = (vec![7u8; 4096], vec![7u8; 4096]);
+            layout.gather(&row, left, &mut fast);
+            layout.gather_reference(&row[left..], &mut reference);
+            for q in (0..stride).filter(|&q| layout.phases & (1 << q) != 0) {
+                let phase = q * layout.len..(q + 1) * layout.len;
+                proptest::prop_assert_eq!(&fast[phase.clone()], &reference[phase]);
             }
         }
     }

@@ -574,17 +574,13 @@ impl Layout {
     }
 
     /// Gathers the phases in use of `row` from `left` into `out` (pixels past the row end
-    /// read as 0: only spare lanes reach them). Strides up to 8 (every template of up to
-    /// 16 samples a side per 8 pixels of step) are deinterleaved with the stride known to
-    /// the compiler; bit for bit [`Layout::gather_reference`].
+    /// read as 0: only spare lanes reach them). Strides 2 to 8 (the coarse pass of a
+    /// template whose step is up to 17 pixels) are deinterleaved with the stride known to
+    /// the compiler, bit for bit [`Layout::gather_reference`], which copies stride 1 and
+    /// steps through wider strides.
     fn gather(&self, row: &[u8], left: usize, out: &mut [u8]) {
         let row = &row[left..];
         match self.stride {
-            1 => {
-                let n = self.len.min(row.len());
-                out[..n].copy_from_slice(&row[..n]);
-                out[n..self.len].fill(0);
-            }
             2 => self.deinterleave::<2>(row, out),
             3 => self.deinterleave::<3>(row, out),
             4 => self.deinterleave::<4>(row, out),
@@ -628,7 +624,7 @@ impl Layout {
     }
 
     /// [`Layout::gather`] from `row`'s patch edge, phase by phase with a stepping
-    /// iterator: the reference, and the path for strides over 8.
+    /// iterator: the reference, and the path for stride 1 and strides over 8.
     fn gather_reference(&self, row: &[u8], out: &mut [u8]) {
         if self.stride == 1 {
             let n = self.len.min(row.len());

@@ -182,7 +182,25 @@ impl Config {
             origin: origin.clone(),
             problems: vec![format!("cannot read the config file: {e}")],
         })?;
-        Config::from_toml_str(&text, &origin)
+        let mut config = Config::from_toml_str(&text, &origin)?;
+        config.resolve_files(path.parent().unwrap_or(Path::new("")));
+        Ok(config)
+    }
+
+    /// Makes the files the config names (`classifier.model`, `mask.file`,
+    /// `api.token_file`) relative to `dir`, the config file's folder, where they are
+    /// relative: `/etc/vigil/vigil.toml` saying `model = "classifier.toml"` means
+    /// `/etc/vigil/classifier.toml` whatever folder the service or a command runs in.
+    pub fn resolve_files(&mut self, dir: &Path) {
+        for file in [
+            &mut self.classifier.model,
+            &mut self.mask.file,
+            &mut self.api.token_file,
+        ] {
+            if !file.is_empty() && Path::new(file.as_str()).is_relative() {
+                *file = dir.join(file.as_str()).display().to_string();
+            }
+        }
     }
 
     /// Parses and checks config text; `origin` names it in errors.
@@ -343,10 +361,15 @@ impl Config {
         Ok(Some(token))
     }
 
-    /// The classifier model: the file `classifier.model` names, or the built-in one.
+    /// The classifier model: the file `classifier.model` names, or the built-in one of
+    /// the core's mode (paper-mode regions are difference edges, vigil-mode regions whole
+    /// objects: each mode has its own fitted model).
     pub fn classifier_model(&self) -> Result<ClassifierModel, ConfigError> {
         if self.classifier.model.is_empty() {
-            return Ok(ClassifierModel::builtin());
+            return Ok(match self.core.mode {
+                crate::core::Mode::Paper => ClassifierModel::builtin_paper(),
+                crate::core::Mode::Vigil => ClassifierModel::builtin(),
+            });
         }
         let path = PathBuf::from(&self.classifier.model);
         let origin = path.display().to_string();
@@ -354,9 +377,12 @@ impl Config {
             origin: origin.clone(),
             problems: vec![format!("classifier.model: cannot read {origin}: {e}")],
         })?;
-        toml::from_str(&text).map_err(|e: toml::de::Error| ConfigError {
+        ClassifierModel::from_toml_str(&text).map_err(|e| ConfigError {
+            problems: vec![format!(
+                "classifier.model: {origin}: {}",
+                e.to_string().trim_end()
+            )],
             origin,
-            problems: vec![format!("classifier.model: {}", e.to_string().trim_end())],
         })
     }
 
@@ -552,6 +578,41 @@ mod tests {
         let err = Config::from_toml_str("[source\n", "t.toml").unwrap_err();
         assert!(err.to_string().contains("t.toml"), "{err}");
         assert!(err.problems[0].contains("line 1"), "{err}");
+    }
+
+    #[test]
+    fn model_and_mask_files_are_relative_to_the_config_file() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::copy(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/config/classifier.toml"),
+            dir.path().join("m.toml"),
+        )
+        .unwrap();
+        let path = dir.path().join("vigil.toml");
+        std::fs::write(
+            &path,
+            "[classifier]\nmodel = \"m.toml\"\n[mask]\nfile = \"/abs/mask.pgm\"\n",
+        )
+        .unwrap();
+        let c = Config::load(&path).unwrap();
+        assert_eq!(
+            c.classifier.model,
+            dir.path().join("m.toml").display().to_string()
+        );
+        assert_eq!(c.mask.file, "/abs/mask.pgm");
+        // The file's model is checked and usable, the same as the built-in one it copies.
+        assert_eq!(c.classifier_model().unwrap(), ClassifierModel::builtin());
+    }
+
+    #[test]
+    fn paper_mode_defaults_to_the_paper_model() {
+        let c = Config::from_toml_str("[core]\nmode = \"paper\"\n", "t").unwrap();
+        assert_eq!(
+            c.classifier_model().unwrap(),
+            ClassifierModel::builtin_paper()
+        );
+        let c = Config::default();
+        assert_eq!(c.classifier_model().unwrap(), ClassifierModel::builtin());
     }
 
     #[test]

@@ -227,7 +227,7 @@ fn small_int(f: &[&str], i: usize, what: &str, file: &str, lineno: usize) -> Res
 }
 
 /// Parses ground truth. Missing `flag`, `class` or `visibility` columns default to 1, 1, 1;
-/// a class of `-1` reads as 0 (unknown).
+/// a class of `-1` reads as 0 (unknown), a negative visibility as 1 (MOT15's unused `-1`).
 pub fn parse_gt(text: &str, file: &str) -> Result<Vec<GtRow>, MotError> {
     let rows = lines(text)
         .map(|(n, l)| {
@@ -246,8 +246,11 @@ pub fn parse_gt(text: &str, file: &str) -> Result<Vec<GtRow>, MotError> {
                 } else {
                     CLASS_PERSON
                 },
+                // MOT15 files write -1 in the columns they do not use; a negative
+                // visibility is unknown, read as fully visible as a missing one is.
                 visibility: if f.len() > 8 {
-                    num(&f, 8, "visibility", file, n)?
+                    let v = num(&f, 8, "visibility", file, n)?;
+                    if v < 0.0 { 1.0 } else { v }
                 } else {
                     1.0
                 },
@@ -361,6 +364,11 @@ mod tests {
         let g = parse_gt("1.0,2,10.5,20,5,12,1,-1,-1\n", "gt.txt").unwrap();
         assert_eq!((g[0].frame, g[0].id, g[0].flag, g[0].class), (1, 2, 1, 0));
         assert_eq!(g[0].bbox.left, 10.5);
+        // Its unused ninth column, -1, is no visibility: the object counts as visible
+        // (`vigil train` takes samples only from visible objects).
+        assert_eq!(g[0].visibility, 1.0);
+        let g = parse_gt("1,2,10,20,5,12,1,3,0.25\n", "gt.txt").unwrap();
+        assert_eq!(g[0].visibility, 0.25);
         let p = parse_pred("3,4,1,2,3,4,0.9,-1,-1,-1\n3,5,1,2,3,4\n", "p.txt").unwrap();
         assert_eq!((p[0].class, p[0].conf, p[1].class), (0, 0.9, 0));
         let e = parse_gt("1,1,0,0,4,4,1,1.5\n", "gt.txt").unwrap_err();

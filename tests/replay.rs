@@ -79,7 +79,7 @@ fn replay_reads_stdin_and_paper_mode_config() {
     let config = dir.path().join("vigil.toml");
     std::fs::write(
         &config,
-        "[core]\nmode = \"paper\"\n[core.tracking]\nlost_after = 5\n[api]\nlisten = \"x\"\n",
+        "[core]\nmode = \"paper\"\n[core.tracking]\nlost_after = 5\n[api]\nlisten = \"127.0.0.1:9\"\n",
     )
     .unwrap();
     let mot = dir.path().join("pred.txt");
@@ -107,6 +107,59 @@ fn replay_reads_stdin_and_paper_mode_config() {
     assert!(std::fs::read_to_string(&mot).unwrap().lines().count() > 0);
 }
 
+/// The daemon's config file works for replay: `classifier.model` is read relative to the
+/// config file's folder (here a copy of the shipped model, so the output is the built-in
+/// model's), and a model file that is no model is an error that names it, not a panic.
+#[test]
+fn replay_reads_the_daemons_config_and_its_model_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip = shapes_clip(dir.path());
+    let sub = dir.path().join("etc");
+    std::fs::create_dir(&sub).unwrap();
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/config/classifier.toml"),
+        sub.join("camera.toml"),
+    )
+    .unwrap();
+    let daemon = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/config/vigil.toml"))
+        .unwrap()
+        .replace("model = \"\"", "model = \"camera.toml\"");
+    let config = sub.join("vigil.toml");
+    std::fs::write(&config, daemon).unwrap();
+    let replay = |config: Option<&std::path::Path>, mot: &std::path::Path| {
+        let mut cmd = vigil();
+        cmd.arg("replay").arg(&clip).arg("--mot").arg(mot);
+        if let Some(c) = config {
+            cmd.arg("--config").arg(c);
+        }
+        cmd.current_dir(dir.path()).output().unwrap()
+    };
+    let (mot, plain) = (dir.path().join("with.txt"), dir.path().join("without.txt"));
+    let out = replay(Some(&config), &mot);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(replay(None, &plain).status.success());
+    let with = std::fs::read_to_string(&mot).unwrap();
+    assert!(with.lines().count() > 40, "{with}");
+    assert_eq!(with, std::fs::read_to_string(&plain).unwrap());
+    std::fs::write(
+        sub.join("camera.toml"),
+        "features = [\"aspect\"]\nreject_distance = 4.0\n",
+    )
+    .unwrap();
+    let out = replay(Some(&config), &mot);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("classifier.model") && err.contains("camera.toml"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
 #[test]
 fn replay_config_errors_name_every_key() {
     let dir = tempfile::tempdir().unwrap();
@@ -114,7 +167,7 @@ fn replay_config_errors_name_every_key() {
     let config = dir.path().join("bad.toml");
     std::fs::write(
         &config,
-        "[core.tracking]\nalfa = 0.2\n[core]\nfoo = 1\n[classifier]\nfiles = \"x\"\n",
+        "[core.tracking]\nalfa = 0.2\n[core]\nfoo = 1\n[classifier]\nfiles = \"x\"\n[api]\nlisten = \"x\"\n",
     )
     .unwrap();
     let out = vigil()
@@ -126,9 +179,11 @@ fn replay_config_errors_name_every_key() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("core.tracking.alfa: unknown key"), "{err}");
-    assert!(err.contains("core.foo: unknown key"), "{err}");
-    assert!(err.contains("classifier.files: unknown key"), "{err}");
+    assert!(err.contains("core.tracking.alfa: unknown field"), "{err}");
+    assert!(err.contains("core.foo: unknown field"), "{err}");
+    assert!(err.contains("classifier.files: unknown field"), "{err}");
+    // The file is the daemon's: its other sections are checked as `vigil check-config` does.
+    assert!(err.contains("api.listen"), "{err}");
     std::fs::write(&config, "[core.tracking]\nalpha = 7.0\n").unwrap();
     let out = vigil()
         .arg("replay")

@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{Context, bail};
+use anyhow::Context;
 
-use vigil::core::{ClassifierModel, Core, CoreConfig, Mode, StageTimes, Stopwatch, parse_pgm_mask};
+use vigil::config::{Config, ConfigError};
+use vigil::core::{ClassifierModel, Core, CoreConfig, StageTimes, Stopwatch};
 use vigil::mot::push_target_rows;
 use vigil::source::FrameSource;
 use vigil::source::y4m::{Y4mOptions, Y4mSource};
@@ -18,8 +19,9 @@ use vigil::source::y4m::{Y4mOptions, Y4mSource};
 pub struct ReplayArgs {
     /// Y4M clip to run, or `-` for standard input.
     pub input: PathBuf,
-    /// TOML file whose `[core]` section configures the core (and `[classifier] file`
-    /// names class models); other sections are left to the daemon.
+    /// The daemon's config file (`config/vigil.toml`): `[core]` configures the core,
+    /// `classifier.model` names class models, `mask.file` an ignore mask; the other
+    /// sections are checked and otherwise left to the daemon.
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Write tracker output in MOTChallenge form: frame,id,left,top,width,height,conf,class,-1,-1.
@@ -50,9 +52,10 @@ pub struct ReplaySetup {
     pub mask: Option<vigil::core::IgnoreMask>,
 }
 
-/// Reads `[core]` and `[classifier]` (keys `file`, class models relative to the config
-/// file, and `mask_file`, a PGM ignore mask) from `path`; other sections are ignored.
-/// Without a file, the defaults and the built-in model of the default mode.
+/// Reads the config file the daemon reads (`config/vigil.toml`; every section is checked,
+/// and every problem reported at once) and takes from it `[core]`, the class models
+/// `classifier.model` names and the ignore mask `mask.file` names. Without a file, the
+/// defaults and the built-in model of the default mode.
 pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
     let Some(path) = path else {
         return Ok(ReplaySetup {
@@ -61,63 +64,28 @@ pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
             mask: None,
         });
     };
-    let name = path.display();
-    let text = fs::read_to_string(path).with_context(|| format!("cannot read config {name}"))?;
-    let doc: toml::Value =
-        toml::from_str(&text).with_context(|| format!("config {name} is not valid TOML"))?;
-    let mut errs = Vec::new();
-    let config = match doc.get("core") {
-        Some(v) => CoreConfig::from_toml_value(v).unwrap_or_else(|e| {
-            errs.extend(e);
-            CoreConfig::default()
+    let config = Config::load(path)?;
+    let mut problems = Vec::new();
+    let model = config
+        .classifier_model()
+        .map_err(|e| problems.extend(e.problems))
+        .ok();
+    let mask = config
+        .ignore_mask()
+        .map_err(|e| problems.extend(e.problems))
+        .ok();
+    match (model, mask) {
+        (Some(model), Some(mask)) => Ok(ReplaySetup {
+            config: config.core,
+            model,
+            mask,
         }),
-        None => CoreConfig::default(),
-    };
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let mut model = None;
-    let mut mask = None;
-    if let Some(c) = doc.get("classifier") {
-        let Some(t) = c.as_table() else {
-            bail!("config {name}: classifier: must be a table");
-        };
-        for (k, v) in t {
-            match (k.as_str(), v.as_str()) {
-                ("file", Some(f)) => {
-                    let p = dir.join(f);
-                    let text = fs::read_to_string(&p)
-                        .with_context(|| format!("cannot read classifier {}", p.display()))?;
-                    model = Some(
-                        ClassifierModel::from_toml_str(&text)
-                            .with_context(|| format!("classifier {}", p.display()))?,
-                    );
-                }
-                ("mask_file", Some(f)) => {
-                    let p = dir.join(f);
-                    let bytes = fs::read(&p)
-                        .with_context(|| format!("cannot read mask {}", p.display()))?;
-                    mask = Some(
-                        parse_pgm_mask(&bytes).with_context(|| format!("mask {}", p.display()))?,
-                    );
-                }
-                ("file" | "mask_file", None) => {
-                    errs.push(format!("classifier.{k}: must be a file name"))
-                }
-                _ => errs.push(format!("classifier.{k}: unknown key")),
-            }
+        _ => Err(ConfigError {
+            origin: path.display().to_string(),
+            problems,
         }
+        .into()),
     }
-    if !errs.is_empty() {
-        bail!("config {name}:\n  {}", errs.join("\n  "));
-    }
-    let model = model.unwrap_or_else(|| match config.mode {
-        Mode::Paper => ClassifierModel::builtin_paper(),
-        Mode::Vigil => ClassifierModel::builtin(),
-    });
-    Ok(ReplaySetup {
-        config,
-        model,
-        mask,
-    })
 }
 
 fn create(path: &Path) -> anyhow::Result<BufWriter<fs::File>> {

@@ -108,6 +108,14 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
             clip.display(),
             samples.len() - before
         );
+        if samples.len() == before {
+            tracing::warn!(
+                clip = %clip.display(),
+                gt = %gt_path.display(),
+                "no samples: no motion region lay on a person or vehicle of the ground truth \
+                 that is at least 80 % visible, away from the image border, at IoU >= 0.3"
+            );
+        }
     }
     let model =
         fit(&samples, &features, args.reject_distance).context("cannot fit the class models")?;

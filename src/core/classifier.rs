@@ -74,9 +74,11 @@ pub struct ClassModel {
     pub covariance: Vec<Vec<f64>>,
 }
 
-/// The classifier's class models (§3.2): data, written by `vigil train`.
+/// The classifier's class models (§3.2): data, written by `vigil train`. Deserializing
+/// checks the model and computes its inverse covariances (through [`ModelFile`]), so no
+/// model is ever used unchecked, whichever way it was read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, try_from = "ModelFile")]
 pub struct ClassifierModel {
     /// The features, in the order of every mean and covariance.
     pub features: Vec<Feature>,
@@ -87,6 +89,24 @@ pub struct ClassifierModel {
     /// Inverse covariances, computed on load.
     #[serde(skip)]
     inverse: Vec<Vec<f64>>,
+}
+
+/// A model as its file has it, before it is checked.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelFile {
+    features: Vec<Feature>,
+    reject_distance: f64,
+    #[serde(rename = "class")]
+    classes: Vec<ClassModel>,
+}
+
+impl TryFrom<ModelFile> for ClassifierModel {
+    type Error = ModelError;
+
+    fn try_from(f: ModelFile) -> Result<Self, ModelError> {
+        ClassifierModel::new(f.features, f.reject_distance, f.classes)
+    }
 }
 
 /// Why a model is unusable.
@@ -115,10 +135,8 @@ impl ClassifierModel {
 
     /// Parses and checks a model.
     pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
-        let mut m: ClassifierModel =
-            toml::from_str(text).map_err(|e| ModelError::Toml(e.to_string()))?;
-        m.prepare()?;
-        Ok(m)
+        let f: ModelFile = toml::from_str(text).map_err(|e| ModelError::Toml(e.to_string()))?;
+        f.try_into()
     }
 
     /// A model from parts (used by `vigil train`).
@@ -265,6 +283,24 @@ fn invert(m: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Plain serde (as a config section or any other caller would read it) checks the
+    /// model too: an unchecked one has no inverse covariances and cannot classify.
+    #[test]
+    fn deserializing_checks_the_model() {
+        let m: ClassifierModel = toml::from_str(BUILTIN).unwrap();
+        assert_eq!(m, ClassifierModel::builtin());
+        let f = Features {
+            area: 400.0,
+            log_area: -5.0,
+            dispersedness: 20.0,
+            aspect: 2.5,
+        };
+        assert_eq!(m.classify(&f), ClassifierModel::builtin().classify(&f));
+        let bad = "features = [\"aspect\"]\nreject_distance = 4.0\n[[class]]\nclass = \"human\"\nmean = [1.0, 2.0]\ncovariance = [[1.0]]\n";
+        let e = toml::from_str::<ClassifierModel>(bad).unwrap_err();
+        assert!(e.to_string().contains("mean must have 1 values"), "{e}");
+    }
 
     #[test]
     fn builtin_models_load() {

@@ -16,6 +16,8 @@
 //! `classify.min_straightness`, `regions.join_gap`, `regions.split_dip`,
 //! `regions.split_tall`, `tracking.report_inset`, `tracking.min_reach`,
 //! `tracking.min_reach_frames`, `classify.clutter_level` and `regions.static_min_width`.
+//! `VIGIL_SET` sets any key of the core's config: `VIGIL_SET='tracking.alpha=0.3;
+//! classify.gate=0.1'` (TOML values, `;` between keys; applied after the others).
 
 use std::collections::BTreeMap;
 
@@ -234,7 +236,29 @@ fn config() -> CoreConfig {
     if let Some(v) = var("VIGIL_STATIC") {
         cfg.regions.static_min_width = v as u32;
     }
-    cfg
+    match std::env::var("VIGIL_SET") {
+        Ok(set) => with_keys(&cfg, &set),
+        Err(_) => cfg,
+    }
+}
+
+/// `cfg` with each `section.key=value` of `set` (`;`-separated, TOML values) replaced.
+fn with_keys(cfg: &CoreConfig, set: &str) -> CoreConfig {
+    let mut table = toml::Value::try_from(cfg).expect("config as TOML");
+    for pair in set.split(';').map(str::trim).filter(|p| !p.is_empty()) {
+        let (path, value) = pair.split_once('=').expect("VIGIL_SET: section.key=value");
+        let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {value}"))
+            .expect("VIGIL_SET: a TOML value")["v"]
+            .clone();
+        let mut at = &mut table;
+        for key in path.trim().split('.') {
+            at = at
+                .get_mut(key)
+                .unwrap_or_else(|| panic!("VIGIL_SET: no key {path}"));
+        }
+        *at = value;
+    }
+    table.try_into().expect("VIGIL_SET: a valid config")
 }
 
 fn run(scene: &str, seed: u64) -> SceneRun {

@@ -93,6 +93,46 @@ echo "| clip | mode | MOTA | IDF1 | class accuracy | CDnet F |"
 echo "|---|---|---|---|---|---|"
 real_rows
 
+# `vigil train` on the camera itself: cdnet-highway's first half (ground-truth frames up to
+# 1085) with the synthetic camera's seeds 1-3 of every scene (for the person class, which
+# the highway has none of) fits a model; both models then run the whole clip and are scored
+# on the second half only (frames 1086-1700), which the fit never saw.
+camera_rows() {
+    [ -d "$data" ] || return 0
+    local y4m=$work/cdnet-highway.y4m gt=$data/cdnet-highway/gt.txt cam=$work/camera
+    mkdir -p "$cam"
+    awk -F, '$1 <= 1085' "$gt" >"$cam/train-gt.txt"
+    awk -F, '$1 > 1085' "$gt" >"$cam/test-gt.txt"
+    local args=()
+    for scene in $("$vigil" synth --list | awk '{print $1}'); do
+        for seed in 1 2 3; do
+            dir=$work/synth/$scene-$seed
+            [ -s "$dir/clip.y4m" ] || "$vigil" synth --scene "$scene" --seed "$seed" --out "$dir" >/dev/null
+            args+=(--clip "$dir/clip.y4m" --gt "$dir/gt.txt")
+        done
+    done
+    log "fitting a model to cdnet-highway's first half"
+    "$vigil" train "${args[@]}" --clip "$y4m" --gt "$cam/train-gt.txt" --out "$cam/classifier.toml" >"$cam/train.log"
+    printf '[classifier]\nmodel = "classifier.toml"\n' >"$cam/trained.toml"
+    for model in built-in trained; do
+        local config=$work/vigil.toml
+        [ "$model" = trained ] && config=$cam/trained.toml
+        log "cdnet-highway second half, $model model"
+        "$vigil" replay "$y4m" --config "$config" --mot "$cam/pred-$model.txt"
+        awk -F, '$1 > 1085' "$cam/pred-$model.txt" >"$cam/pred-$model-test.txt"
+        read -r mota idf1 _ vehicle < <("$vigil" eval --json --gt "$cam/test-gt.txt" --pred "$cam/pred-$model-test.txt" | scores)
+        echo "| cdnet-highway, frames 1086-1700 | vigil, $model model | $mota | $idf1 | $vehicle |"
+    done
+}
+
+echo
+echo "A model fitted to the camera (\`vigil train\` on cdnet-highway's first half and the"
+echo "synthetic seeds 1-3; scored on the second half; class accuracy: vehicles)"
+echo
+echo "| clip | mode, model | MOTA | IDF1 | class accuracy |"
+echo "|---|---|---|---|---|"
+camera_rows
+
 # bgs-traffic has no ground truth: counts to judge by eye beside frames rendered from the
 # predictions. Its on-screen clock (top 25 rows) is an ignore zone.
 if [ -d "$data" ]; then

@@ -386,6 +386,23 @@ impl Config {
         })
     }
 
+    /// The class models and the ignore mask the config names, or `None` with every
+    /// problem with either pushed to `problems`.
+    pub fn model_and_mask(
+        &self,
+        problems: &mut Vec<String>,
+    ) -> Option<(ClassifierModel, Option<IgnoreMask>)> {
+        let model = self
+            .classifier_model()
+            .map_err(|e| problems.extend(e.problems))
+            .ok();
+        let mask = self
+            .ignore_mask()
+            .map_err(|e| problems.extend(e.problems))
+            .ok();
+        model.zip(mask)
+    }
+
     /// The ignore mask `mask.file` names, if any.
     pub fn ignore_mask(&self) -> Result<Option<IgnoreMask>, ConfigError> {
         if self.mask.file.is_empty() {

@@ -66,21 +66,13 @@ pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
     };
     let config = Config::load(path)?;
     let mut problems = Vec::new();
-    let model = config
-        .classifier_model()
-        .map_err(|e| problems.extend(e.problems))
-        .ok();
-    let mask = config
-        .ignore_mask()
-        .map_err(|e| problems.extend(e.problems))
-        .ok();
-    match (model, mask) {
-        (Some(model), Some(mask)) => Ok(ReplaySetup {
+    match config.model_and_mask(&mut problems) {
+        Some((model, mask)) => Ok(ReplaySetup {
             config: config.core,
             model,
             mask,
         }),
-        _ => Err(ConfigError {
+        None => Err(ConfigError {
             origin: path.display().to_string(),
             problems,
         }

@@ -73,26 +73,17 @@ pub fn prepare(
         .map_err(|e| problems.extend(e.problems))
         .ok()
         .flatten();
-    let model = config
-        .classifier_model()
-        .map_err(|e| problems.extend(e.problems))
-        .ok();
-    let mask = config
-        .ignore_mask()
-        .map_err(|e| problems.extend(e.problems))
-        .ok();
+    let model_and_mask = config.model_and_mask(&mut problems);
     let listen_addr = config.api.listen.parse::<SocketAddr>().ok();
-    match (spec, model, mask, listen_addr) {
-        (Some(source), Some(model), Some(mask), Some(listen)) if problems.is_empty() => {
-            Ok(Prepared {
-                config,
-                source,
-                token,
-                model,
-                mask,
-                listen,
-            })
-        }
+    match (spec, model_and_mask, listen_addr) {
+        (Some(source), Some((model, mask)), Some(listen)) if problems.is_empty() => Ok(Prepared {
+            config,
+            source,
+            token,
+            model,
+            mask,
+            listen,
+        }),
         _ => Err(ConfigError { origin, problems }),
     }
 }

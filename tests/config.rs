@@ -122,3 +122,37 @@ fn missing_file_is_a_clear_error() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/vigil.toml"));
 }
+
+/// A model file is checked when the config is: check-config names a malformed one (it used
+/// to pass, and the daemon then panicked on its first motion region), and finds a relative
+/// one beside the config file, not in the folder it runs in.
+#[test]
+fn check_config_checks_the_model_file_beside_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = dir.path().join("vigil.toml");
+    std::fs::write(&config, "[classifier]\nmodel = \"camera.toml\"\n").unwrap();
+    let model = dir.path().join("camera.toml");
+    // Well-formed TOML of the right shape, but its mean has two values for one feature.
+    let bad = "features = [\"aspect\"]\nreject_distance = 4.0\n\
+               [[class]]\nclass = \"human\"\nmean = [1.0, 2.0]\ncovariance = [[1.0]]\n";
+    std::fs::write(&model, bad).unwrap();
+    let path = config.to_str().unwrap();
+    let out = vigil(&["check-config", path]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("classifier.model") && err.contains("mean must have 1 values"),
+        "{err}"
+    );
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/config/classifier.toml"),
+        &model,
+    )
+    .unwrap();
+    let out = vigil(&["check-config", path]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

@@ -191,7 +191,7 @@ impl Config {
     /// `api.token_file`) relative to `dir`, the config file's folder, where they are
     /// relative: `/etc/vigil/vigil.toml` saying `model = "classifier.toml"` means
     /// `/etc/vigil/classifier.toml` whatever folder the service or a command runs in.
-    pub fn resolve_files(&mut self, dir: &Path) {
+    fn resolve_files(&mut self, dir: &Path) {
         for file in [
             &mut self.classifier.model,
             &mut self.mask.file,

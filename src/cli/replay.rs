@@ -57,14 +57,10 @@ pub struct ReplaySetup {
 /// `classifier.model` names and the ignore mask `mask.file` names. Without a file, the
 /// defaults and the built-in model of the default mode.
 pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
-    let Some(path) = path else {
-        return Ok(ReplaySetup {
-            config: CoreConfig::default(),
-            model: ClassifierModel::builtin(),
-            mask: None,
-        });
+    let config = match path {
+        Some(p) => Config::load(p)?,
+        None => Config::default(),
     };
-    let config = Config::load(path)?;
     let mut problems = Vec::new();
     match config.model_and_mask(&mut problems) {
         Some((model, mask)) => Ok(ReplaySetup {
@@ -73,7 +69,7 @@ pub fn load_setup(path: Option<&Path>) -> anyhow::Result<ReplaySetup> {
             mask,
         }),
         None => Err(ConfigError {
-            origin: path.display().to_string(),
+            origin: path.map_or("<defaults>".into(), |p| p.display().to_string()),
             problems,
         }
         .into()),

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use anyhow::{Context, bail};
 
-use vigil::core::train::{Sample, collect_samples, fit, scatter_svg};
+use vigil::core::train::{MIN_IOU, MIN_VISIBILITY, Sample, collect_samples, fit, scatter_svg};
 use vigil::core::{Core, Feature, Mode, NoStopwatch};
 use vigil::mot::{GtRow, parse_gt};
 use vigil::source::FrameSource;
@@ -112,8 +112,10 @@ pub fn run(args: TrainArgs) -> anyhow::Result<ExitCode> {
             tracing::warn!(
                 clip = %clip.display(),
                 gt = %gt_path.display(),
-                "no samples: no motion region lay on a person or vehicle of the ground truth \
-                 that is at least 80 % visible, away from the image border, at IoU >= 0.3"
+                "no samples: no motion region away from the image border lay on a person or \
+                 vehicle of the ground truth at least {:.0} % visible, at IoU >= {}",
+                MIN_VISIBILITY * 100.0,
+                MIN_IOU
             );
         }
     }

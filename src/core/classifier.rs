@@ -78,7 +78,7 @@ pub struct ClassModel {
 /// checks the model and computes its inverse covariances (through [`ModelFile`]), so no
 /// model is ever used unchecked, whichever way it was read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, try_from = "ModelFile")]
+#[serde(try_from = "ModelFile")]
 pub struct ClassifierModel {
     /// The features, in the order of every mean and covariance.
     pub features: Vec<Feature>,

@@ -18,12 +18,16 @@ pub struct Sample {
 
 /// Ground-truth objects at least this visible give samples (an occluded object's region
 /// has the shape of neither class).
-const MIN_VISIBILITY: f64 = 0.8;
+pub const MIN_VISIBILITY: f64 = 0.8;
+
+/// A region gives a sample only when its box overlaps the object's by at least this IoU
+/// (so a fragment or a merged group is not taken for the object).
+pub const MIN_IOU: f64 = 0.3;
 
 /// The samples of the core's last frame: each motion region whose centre lies inside
 /// exactly one ground-truth box of this frame (`gt`: the frame's rows), that box being a
-/// person or vehicle, mostly visible, and whose box overlaps the ground truth by IoU >= 0.3
-/// (so a fragment or a merged group is not taken for the object). Regions cut by the image
+/// person or vehicle, at least [`MIN_VISIBILITY`] visible, and whose box overlaps the
+/// ground truth by IoU >= [`MIN_IOU`]. Regions cut by the image
 /// border are skipped.
 pub fn collect_samples(
     core: &Core,
@@ -59,7 +63,7 @@ pub fn collect_samples(
             width: f64::from(r.width()),
             height: f64::from(r.height()),
         };
-        if g.visibility >= MIN_VISIBILITY && rb.iou(&g.bbox) >= 0.3 {
+        if g.visibility >= MIN_VISIBILITY && rb.iou(&g.bbox) >= MIN_IOU {
             out.push(Sample {
                 class,
                 features: *f,

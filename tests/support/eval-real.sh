@@ -59,6 +59,13 @@ real_rows() {
     done
 }
 
+# The folder of a synthetic scene's clip and ground truth at a seed, rendered once.
+synth_clip() {
+    local dir=$work/synth/$1-$2
+    [ -s "$dir/clip.y4m" ] || "$vigil" synth --scene "$1" --seed "$2" --out "$dir" >/dev/null
+    echo "$dir"
+}
+
 synth_rows() {
     local scenes
     scenes=$("$vigil" synth --list | awk '{print $1}')
@@ -67,8 +74,7 @@ synth_rows() {
             log "synthetic $scene, $mode mode"
             local args=()
             for seed in $seeds; do
-                dir=$work/synth/$scene-$seed
-                [ -s "$dir/clip.y4m" ] || "$vigil" synth --scene "$scene" --seed "$seed" --out "$dir" >/dev/null
+                dir=$(synth_clip "$scene" "$seed")
                 "$vigil" replay "$dir/clip.y4m" --config "$work/$mode.toml" --mot "$dir/pred-$mode.txt"
                 args+=(--gt "$dir/gt.txt" --pred "$dir/pred-$mode.txt")
             done
@@ -106,8 +112,7 @@ camera_rows() {
     local args=()
     for scene in $("$vigil" synth --list | awk '{print $1}'); do
         for seed in 1 2 3; do
-            dir=$work/synth/$scene-$seed
-            [ -s "$dir/clip.y4m" ] || "$vigil" synth --scene "$scene" --seed "$seed" --out "$dir" >/dev/null
+            dir=$(synth_clip "$scene" "$seed")
             args+=(--clip "$dir/clip.y4m" --gt "$dir/gt.txt")
         done
     done

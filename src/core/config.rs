@@ -146,7 +146,7 @@ pub struct RegionsConfig {
     /// temporally unstable).
     pub min_area: u32,
     /// Ignore zones in pixels, e.g. `[{ left = 0, top = 0, width = 320, height = 24 }]`
-    /// for an on-screen clock. A PGM mask can be set as well (the daemon's `mask_file`).
+    /// for an on-screen clock. A PGM mask can be set as well (`mask.file`).
     pub ignore: Vec<Rect>,
     /// Join regions stacked one on the other (vigil mode): their columns overlap by half
     /// the narrower one's width and the rows between them are at most this share of the

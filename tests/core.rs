@@ -212,6 +212,78 @@ fn reconfigure_keeps_tracks() {
     assert_eq!(out.targets[0].id, id);
 }
 
+/// A frame whose rows are padded (a driver's stride wider than the image) is the same
+/// image as one packed tight: vigil mode, which reads packed frames in place for
+/// tracking and copies padded ones, and paper mode give the same targets from both.
+#[test]
+fn padded_rows_give_what_packed_rows_give() {
+    let shapes = [
+        Shape::person(10.0, 150.0, 1.5),
+        Shape::car(300.0, 60.0, -2.5),
+    ];
+    for mode in [Mode::Vigil, Mode::Paper] {
+        let config = CoreConfig {
+            mode,
+            ..CoreConfig::default()
+        };
+        let model = if mode == Mode::Paper {
+            ClassifierModel::builtin_paper()
+        } else {
+            shape_model()
+        };
+        let mut packed = Core::new(config.clone(), model.clone());
+        let mut padded = Core::new(config, model);
+        let stride = W + 24;
+        let mut tracked = 0;
+        for n in 0..80 {
+            let img = render(W, H, &shapes, n, 3, 0);
+            let mut buf = vec![0xA5u8; stride * H];
+            for (y, row) in img.chunks_exact(W).enumerate() {
+                buf[y * stride..][..W].copy_from_slice(row);
+            }
+            let ts = vigil::frame::Timestamp::from_stream_offset(std::time::Duration::ZERO);
+            let pooled = vigil::frame::PooledBuf::unpooled(buf);
+            let f = Frame::new(pooled, W, H, stride, u64::from(n), ts).unwrap();
+            let a = packed
+                .process(&frame(W, H, &shapes, n), &NoStopwatch)
+                .unwrap();
+            let a: Vec<_> = a.targets.iter().map(|t| (t.id, t.class, t.bbox)).collect();
+            let b = padded.process(&f, &NoStopwatch).unwrap();
+            let b: Vec<_> = b.targets.iter().map(|t| (t.id, t.class, t.bbox)).collect();
+            assert_eq!(a, b, "{mode:?} frame {n}");
+            tracked += a.len();
+        }
+        assert!(tracked > 60, "{mode:?}: {tracked} target-frames");
+    }
+}
+
+/// Each mode keeps the frames it differences (paper mode raw, vigil mode smoothed), so a
+/// change of mode forgets the previous frames, as a camera reconnect does: the first
+/// frame after it makes no motion against a stale frame, and tracks are kept.
+#[test]
+fn a_change_of_mode_forgets_the_previous_frames() {
+    let shapes = [Shape::person(10.0, 150.0, 1.5)];
+    let mut core = vigil_core();
+    run(&mut core, &shapes, 30);
+    assert_eq!(core.tracks().len(), 1);
+    for (mode, n) in [(Mode::Paper, 30), (Mode::Vigil, 31)] {
+        let config = CoreConfig {
+            mode,
+            ..CoreConfig::default()
+        };
+        core.reconfigure(config, shape_model());
+        let out = core
+            .process(&frame(W, H, &shapes, n), &NoStopwatch)
+            .unwrap();
+        assert_eq!(out.stats.motion_pixels, 0, "{mode:?}");
+        assert_eq!(out.targets.len(), 1, "{mode:?}");
+        let out = core
+            .process(&frame(W, H, &shapes, n + 10), &NoStopwatch)
+            .unwrap();
+        assert!(out.stats.motion_pixels > 0, "{mode:?}");
+    }
+}
+
 #[test]
 fn another_frame_size_is_an_error() {
     let mut core = vigil_core();

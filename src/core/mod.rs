@@ -84,9 +84,13 @@ const GHOST_RATE: i32 = 2048;
 struct Buffers {
     width: usize,
     height: usize,
+    /// The raw frames: paper mode differences them. Vigil mode reads the current one in
+    /// place when its rows are packed (`raw_in_frame`) and copies it here otherwise.
     cur: Vec<u8>,
     prev1: Vec<u8>,
     prev2: Vec<u8>,
+    /// The current raw frame is the caller's, not `cur`.
+    raw_in_frame: bool,
     /// The same, smoothed (vigil mode differences these).
     scur: Vec<u8>,
     sprev1: Vec<u8>,
@@ -113,10 +117,16 @@ struct Buffers {
 }
 
 impl Buffers {
-    /// The current frame and its motion image, as template matching reads them.
-    fn planes(&self) -> Planes<'_> {
+    /// The current raw frame (`frame`, the one being processed) and its motion image, as
+    /// template matching reads them.
+    fn planes<'a>(&'a self, frame: &'a Frame) -> Planes<'a> {
+        let image = if self.raw_in_frame {
+            &frame.data()[..self.width * self.height]
+        } else {
+            &self.cur[..]
+        };
         Planes {
-            image: &self.cur,
+            image,
             motion: &self.motion,
             width: self.width,
             height: self.height,
@@ -205,8 +215,16 @@ impl Core {
 
     /// Live reload (SIGHUP): new parameters and class models; tracks, potential targets and
     /// the background are kept.
+    /// A change of mode or of smoothing forgets the previous frames and the background,
+    /// as a camera reconnect does: each mode keeps the frames it differences, so the
+    /// other mode's are stale.
     pub fn reconfigure(&mut self, config: CoreConfig, model: ClassifierModel) {
         let masks_changed = config.regions.ignore != self.config.regions.ignore;
+        if config.mode != self.config.mode
+            || config.background.smooth != self.config.background.smooth
+        {
+            self.reset_previous_frame();
+        }
         self.config = config;
         self.model = model;
         if masks_changed {
@@ -284,11 +302,11 @@ impl Core {
         self.find_regions(ran);
         let t2 = clock.now_ns();
         if ran {
-            self.track(seq);
+            self.track(seq, frame);
         }
         let t3 = clock.now_ns();
         if ran {
-            self.consistency(seq);
+            self.consistency(seq, frame);
         }
         let t4 = clock.now_ns();
         self.paint_frozen();
@@ -307,15 +325,20 @@ impl Core {
         Ok(&self.output)
     }
 
-    /// True when the frame just loaded is the previous one again, byte for byte. Drivers
-    /// and encoders repeat a frame when the sensor is late (long exposure in low light, a
-    /// frame-rate conversion); a repeat shows nothing moving, so differencing it would
-    /// make every target look stopped and every potential target a ghost to be learnt.
-    /// The comparison stops at the first differing byte, in the first row of any frame
-    /// with sensor noise.
+    /// True when the frame just loaded is the previous one again, byte for byte, as the
+    /// mode differences it (vigil mode: smoothed). Drivers and encoders repeat a frame when
+    /// the sensor is late (long exposure in low light, a frame-rate conversion); a repeat
+    /// shows nothing moving, so differencing it would make every target look stopped and
+    /// every potential target a ghost to be learnt. A frame whose smoothing is the last
+    /// one's shows vigil's detector nothing new either. The comparison stops at the first
+    /// differing byte, in the first row of any frame with sensor noise.
     fn is_repeat(&self) -> bool {
         let b = &self.buf;
-        b.history > 0 && b.cur == b.prev1
+        let same = match self.config.mode {
+            Mode::Paper => b.cur == b.prev1,
+            Mode::Vigil => b.scur == b.sprev1,
+        };
+        b.history > 0 && same
     }
 
     /// A repeated frame is no new frame: no stage runs and nothing is learnt or aged; the
@@ -377,10 +400,32 @@ impl Core {
         self.rebuild_mask();
     }
 
+    /// Takes the frame in: paper mode copies it (it keeps raw frames to difference), vigil
+    /// mode smooths it (into the frames it differences) and reads it in place for
+    /// tracking when its rows are packed. At 1920x1080 a copy is a tenth of the core's
+    /// time: the frame does not fit in the cache, so it is memory traffic, not work.
     fn load_frame(&mut self, frame: &Frame) {
-        let w = self.buf.width;
-        for (y, dst) in self.buf.cur.chunks_exact_mut(w).enumerate() {
-            dst.copy_from_slice(frame.row(y));
+        let vigil = self.config.mode == Mode::Vigil;
+        let b = &mut self.buf;
+        let (w, n) = (b.width, b.width * b.height);
+        b.raw_in_frame = vigil && frame.stride() == w;
+        if !b.raw_in_frame {
+            for (y, dst) in b.cur.chunks_exact_mut(w).enumerate() {
+                dst.copy_from_slice(frame.row(y));
+            }
+        }
+        if !vigil {
+            return;
+        }
+        let raw = if b.raw_in_frame {
+            &frame.data()[..n]
+        } else {
+            &b.cur[..]
+        };
+        if self.config.background.smooth {
+            difference::box_smooth(raw, &mut b.scur, w, &mut b.rows);
+        } else {
+            b.scur.copy_from_slice(raw);
         }
     }
 
@@ -401,13 +446,6 @@ impl Core {
         let cfg = &self.config.difference;
         let vigil = self.config.mode == Mode::Vigil;
         let b = &mut self.buf;
-        if vigil {
-            if self.config.background.smooth {
-                difference::box_smooth(&b.cur, &mut b.scur, b.width, &mut b.rows);
-            } else {
-                b.scur.copy_from_slice(&b.cur);
-            }
-        }
         // vigil differences smoothed frames, the paper raw ones.
         let (dc, dp1, dp2) = if vigil {
             (&b.scur, &b.sprev1, &b.sprev2)
@@ -658,12 +696,8 @@ impl Core {
         self.labeller.unpaint(&mut b.protect, b.width);
     }
 
-    fn planes(&self) -> Planes<'_> {
-        self.buf.planes()
-    }
-
     /// Stage 3: motion-guided template tracking of classified targets (§4).
-    fn track(&mut self, seq: u64) {
+    fn track(&mut self, seq: u64, frame: &Frame) {
         let vigil = self.config.mode == Mode::Vigil;
         let tc = self.config.tracking.clone();
         // Match every track first, then update: a region two tracks both explain (an
@@ -671,7 +705,7 @@ impl Core {
         let mut i = 0;
         while i < self.tracks.len() {
             let t = &self.tracks[i];
-            let planes = self.buf.planes();
+            let planes = self.buf.planes(frame);
             let m = track::best_match(t, planes, &self.regions, &tc, vigil, &mut self.searcher);
             if let Some(r) = m.region {
                 self.claims[r] = self.claims[r].saturating_add(1);
@@ -683,12 +717,7 @@ impl Core {
         for i in 0..self.tracks.len() {
             let m = self.tracks[i].pending;
             let shared = m.region.is_some_and(|r| self.claims[r] > 1);
-            let planes = Planes {
-                image: &self.buf.cur,
-                motion: &self.buf.motion,
-                width: w,
-                height: h,
-            };
+            let planes = self.buf.planes(frame);
             let class_of = m.region.filter(|_| !shared).and_then(|r| self.votes[r]);
             let region = m.region.map(|r| self.regions[r]);
             let ev = self.tracks[i].apply(planes, m, region, shared, class_of, &tc, vigil);
@@ -739,7 +768,7 @@ impl Core {
 
     /// Stage 4: temporal consistency of the regions no track explains (§3.1), and
     /// classification of potential targets that persisted for t_class (§3.3).
-    fn consistency(&mut self, seq: u64) {
+    fn consistency(&mut self, seq: u64, frame: &Frame) {
         let cc = &self.config.classify;
         let w = self.buf.width as f32;
         let gate_px = cc.gate * w;
@@ -822,14 +851,14 @@ impl Core {
             let moving = moving && straight;
             if ready && moving && class != TargetClass::Other && p.travel >= min_travel {
                 let p = self.potentials.swap_remove(k);
-                self.promote(p, class, share, seq);
+                self.promote(p, class, share, seq, frame);
             } else {
                 k += 1;
             }
         }
     }
 
-    fn promote(&mut self, p: Potential, class: TargetClass, _share: f32, seq: u64) {
+    fn promote(&mut self, p: Potential, class: TargetClass, _share: f32, seq: u64, frame: &Frame) {
         let id = self.next_id;
         self.next_id += 1;
         let crop = self.config.tracking.motion_crop && self.config.mode == Mode::Paper;
@@ -838,7 +867,7 @@ impl Core {
             id,
             class,
             &p,
-            self.planes(),
+            self.buf.planes(frame),
             &self.config.tracking,
             crop,
             template,

@@ -309,34 +309,32 @@ pub fn three_frame_foreground_reference(
 
 /// What the background may learn at a pixel, from the `protect` image.
 pub const LEARN: u8 = 0;
-/// A foreground region with motion in it: a target, not learnt.
+/// A foreground region with motion in it, or a tracked target's box: not learnt.
 pub const PROTECT: u8 = 1;
 /// A foreground region with no motion in it and no track on it: a ghost (where a target
 /// stood when the background was learnt), learnt at once.
 pub const GHOST: u8 = 2;
 
-/// Second half: the background learns `B += rate (I - B)` at pixels that are not moving,
-/// not `frozen` (tracked targets) and not `PROTECT`ed; `GHOST` pixels learn at `ghost_rate`.
-/// Rates are * 4096.
+/// Second half: the background learns `B += rate (I - B)` at pixels that are not moving
+/// and not `PROTECT`ed; `GHOST` pixels learn at `ghost_rate`. Rates are * 4096.
 ///
 /// The scalar reference of [`learn_background`].
 pub fn learn_background_reference(
     cur: &[u8],
     moving: &[u8],
-    frozen: &[u8],
     protect: &[u8],
     bg: &mut [u16],
     rate: i32,
     ghost_rate: i32,
 ) {
     let n = cur.len();
-    let (moving, frozen, protect, bg) = (&moving[..n], &frozen[..n], &protect[..n], &mut bg[..n]);
+    let (moving, protect, bg) = (&moving[..n], &protect[..n], &mut bg[..n]);
     for i in 0..n {
         let b = i32::from(bg[i]);
         let d = (i32::from(cur[i]) << 8) - b;
         let p = protect[i];
         let r = if p == GHOST { ghost_rate } else { rate };
-        let learn = i32::from((moving[i] == 0) & (frozen[i] == 0) & (p != PROTECT));
+        let learn = i32::from((moving[i] == 0) & (p != PROTECT));
         bg[i] = (b + ((d * r) >> 12) * learn) as u16;
     }
 }
@@ -383,7 +381,6 @@ simd::avx2_or_reference! {
     pub fn learn_background = learn_background_kernel(
         cur: &[u8],
         moving: &[u8],
-        frozen: &[u8],
         protect: &[u8],
         bg: &mut [u16],
         rate: i32,
@@ -395,18 +392,17 @@ simd::avx2_or_reference! {
 fn learn_background_kernel(
     cur: &[u8],
     moving: &[u8],
-    frozen: &[u8],
     protect: &[u8],
     bg: &mut [u16],
     rate: i32,
     ghost_rate: i32,
 ) {
-    let masks = moving.iter().zip(frozen).zip(protect);
-    for ((b, &c), ((&mv, &fr), &p)) in bg.iter_mut().zip(cur).zip(masks) {
+    let masks = moving.iter().zip(protect);
+    for ((b, &c), (&mv, &p)) in bg.iter_mut().zip(cur).zip(masks) {
         let old = i32::from(*b);
         let d = (i32::from(c) << 8) - old;
         let r = if p == GHOST { ghost_rate } else { rate };
-        let learn = (mv == 0) & (fr == 0) & (p != PROTECT);
+        let learn = (mv == 0) & (p != PROTECT);
         let keep = -i32::from(learn);
         *b = (old + (((d * r) >> 12) & keep)) as u16;
     }
@@ -476,14 +472,14 @@ mod tests {
     }
 
     #[test]
-    fn background_keeps_moving_and_frozen_pixels() {
-        // Pixel 0 static, 1 moving (differs from both previous frames), 2 frozen, 3 static
-        // but far from the background, 4 protected, 5 a ghost.
+    fn background_keeps_moving_and_protected_pixels() {
+        // Pixel 0 static, 1 moving (differs from both previous frames), 2 static and
+        // protected (a tracked target's box), 3 static but far from the background, 4
+        // protected and foreground, 5 a ghost.
         let cur = [100u8, 200, 100, 180, 180, 180];
         let p1 = [100u8, 100, 100, 180, 180, 180];
         let p2 = [100u8, 50, 100, 180, 180, 180];
-        let frozen = [0u8, 0, 1, 0, 0, 0];
-        let protect = [LEARN, LEARN, LEARN, LEARN, PROTECT, GHOST];
+        let protect = [LEARN, LEARN, PROTECT, LEARN, PROTECT, GHOST];
         let mut bg = [90u16 << 8, 100 << 8, 90 << 8, 100 << 8, 100 << 8, 100 << 8];
         let (mut m, mut mv) = ([0u8; 6], [0u8; 6]);
         let step = BackgroundStep {
@@ -495,10 +491,10 @@ mod tests {
         three_frame_foreground(&cur, &p1, &p2, &bg, &mut m, &mut mv, step);
         assert_eq!(m, [0, 1, 0, 1, 1, 1]);
         assert_eq!(mv, [0, 1, 0, 0, 0, 0]);
-        learn_background(&cur, &mv, &frozen, &protect, &mut bg, 2048, 4096);
+        learn_background(&cur, &mv, &protect, &mut bg, 2048, 4096);
         assert_eq!(bg[0], 95 << 8, "learns half way");
         assert_eq!(bg[1], 100 << 8, "moving pixel not learnt");
-        assert_eq!(bg[2], 90 << 8, "frozen pixel not learnt");
+        assert_eq!(bg[2], 90 << 8, "tracked pixel not learnt");
         assert_eq!(bg[3], 140 << 8);
         assert_eq!(bg[4], 100 << 8, "protected pixel not learnt");
         assert_eq!(bg[5], 180 << 8, "ghost learnt at once");
@@ -548,11 +544,10 @@ mod tests {
             proptest::prop_assert_eq!(&m1, &m2);
             proptest::prop_assert_eq!(&mv1, &mv2);
             let moving: Vec<u8> = flags[..n].iter().map(|&f| u8::from(f == 1)).collect();
-            let frozen: Vec<u8> = flags[300..300 + n].iter().map(|&f| u8::from(f == 2)).collect();
             let protect = &flags[600..600 + n];
             let (mut b1, mut b2) = (bg[..n].to_vec(), bg[..n].to_vec());
-            learn_background(cur, &moving, &frozen, protect, &mut b1, rate, ghost_rate);
-            learn_background_reference(cur, &moving, &frozen, protect, &mut b2, rate, ghost_rate);
+            learn_background(cur, &moving, protect, &mut b1, rate, ghost_rate);
+            learn_background_reference(cur, &moving, protect, &mut b2, rate, ghost_rate);
             proptest::prop_assert_eq!(b1, b2);
         }
     }

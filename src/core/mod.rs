@@ -75,6 +75,17 @@ pub enum CoreError {
 const NOISE_ROW_STEP: usize = 4;
 /// Rows sampled for the global brightness offset.
 const OFFSET_ROW_STEP: usize = 8;
+/// The frame size up to which those steps hold. A larger frame samples rows further
+/// apart, as many times further as it has pixels (rounded up), so the two histograms take
+/// about as many pixels at any size: their medians and the changed share need tens of
+/// thousands, not millions, and at 1920x1080 every 4th and 8th row were 8 % of the core.
+const SAMPLED_FRAME: usize = 640 * 480;
+
+/// The row step of a global statistic sampled every `base`-th row up to
+/// [`SAMPLED_FRAME`].
+fn sample_row_step(base: usize, width: usize, height: usize) -> usize {
+    base * (width * height).div_ceil(SAMPLED_FRAME).max(1)
+}
 /// Learning rate of ghost regions (* 4096): half a frame's worth, so a ghost is gone in a
 /// few frames.
 const GHOST_RATE: i32 = 2048;
@@ -108,8 +119,8 @@ struct Buffers {
     background_ready: bool,
     /// Frames the background has learnt since it was (re)started.
     background_frames: u32,
-    /// 1 where the background must not learn (tracked targets' boxes).
-    frozen: Vec<u8>,
+    /// Tracked targets' boxes, where the background must not learn: painted into
+    /// `protect` while it learns.
     frozen_rects: Vec<(usize, usize, usize, usize)>,
     /// 1 = detect, 0 = ignore.
     mask: Vec<u8>,
@@ -117,6 +128,15 @@ struct Buffers {
 }
 
 impl Buffers {
+    /// Sets the tracked targets' boxes in `protect` to `value`.
+    fn fill_frozen(&mut self, value: u8) {
+        for &(x0, y0, x1, y1) in &self.frozen_rects {
+            for row in self.protect.chunks_exact_mut(self.width).take(y1).skip(y0) {
+                row[x0..x1].fill(value);
+            }
+        }
+    }
+
     /// The current raw frame (`frame`, the one being processed) and its motion image, as
     /// template matching reads them.
     fn planes<'a>(&'a self, frame: &'a Frame) -> Planes<'a> {
@@ -309,7 +329,7 @@ impl Core {
             self.consistency(seq, frame);
         }
         let t4 = clock.now_ns();
-        self.paint_frozen();
+        self.freeze_tracked();
         self.rotate();
         self.fill_output();
         let s = &mut self.output.stats;
@@ -390,7 +410,6 @@ impl Core {
             &mut b.moving,
             &mut b.protect,
             &mut b.scratch,
-            &mut b.frozen,
         ] {
             v.clear();
             v.resize(n, 0);
@@ -461,7 +480,8 @@ impl Core {
             b.motion.fill(0);
             return false;
         }
-        difference::diff_histogram(dc, dp1, b.width, NOISE_ROW_STEP, &mut self.noise_hist);
+        let step = sample_row_step(NOISE_ROW_STEP, b.width, b.height);
+        difference::diff_histogram(dc, dp1, b.width, step, &mut self.noise_hist);
         let estimate = difference::sigma_from_histogram(&self.noise_hist);
         let t = match cfg.threshold {
             Threshold::Fixed(t) => t,
@@ -507,7 +527,7 @@ impl Core {
                         dc,
                         &b.background,
                         b.width,
-                        OFFSET_ROW_STEP,
+                        sample_row_step(OFFSET_ROW_STEP, b.width, b.height),
                         &mut self.offset_hist,
                     )
                 } else {
@@ -684,16 +704,17 @@ impl Core {
         // holds (frozen, so not learnt).
         self.labeller
             .paint_static_sides(&mut b.protect, b.width, difference::GHOST);
+        b.fill_frozen(difference::PROTECT);
         difference::learn_background(
             &b.scur,
             &b.moving,
-            &b.frozen,
             &b.protect,
             &mut b.background,
             self.learn_rate,
             GHOST_RATE,
         );
         self.labeller.unpaint(&mut b.protect, b.width);
+        b.fill_frozen(difference::LEARN);
     }
 
     /// Stage 3: motion-guided template tracking of classified targets (§4).
@@ -922,15 +943,10 @@ impl Core {
         self.output.events.push(e);
     }
 
-    /// The background must not learn tracked targets (vigil mode): paint their boxes into
-    /// the frozen mask for the next frame.
-    fn paint_frozen(&mut self) {
+    /// The background must not learn tracked targets (vigil mode): their boxes, for the
+    /// next frame's learning.
+    fn freeze_tracked(&mut self) {
         let b = &mut self.buf;
-        for &(x0, y0, x1, y1) in &b.frozen_rects {
-            for y in y0..y1 {
-                b.frozen[y * b.width + x0..y * b.width + x1].fill(0);
-            }
-        }
         b.frozen_rects.clear();
         let bc = &self.config.background;
         if self.config.mode != Mode::Vigil || !bc.freeze_tracked {
@@ -947,13 +963,9 @@ impl Core {
             if bc.max_freeze_frames > 0 && t.since_moving > bc.max_freeze_frames && !parked {
                 continue;
             }
-            let Some((x0, y0, x1, y1)) = t.pixel_box(b.width, b.height, 2) else {
-                continue;
-            };
-            for y in y0..y1 {
-                b.frozen[y * b.width + x0..y * b.width + x1].fill(1);
+            if let Some(rect) = t.pixel_box(b.width, b.height, 2) {
+                b.frozen_rects.push(rect);
             }
-            b.frozen_rects.push((x0, y0, x1, y1));
         }
     }
 
@@ -1238,6 +1250,27 @@ impl Default for Core {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Up to 640x480 every 4th and 8th row are sampled, as before; larger frames sample
+    /// rows further apart and so about as many pixels (at least half as many).
+    #[test]
+    fn global_statistics_sample_about_as_many_pixels_at_any_size() {
+        for (w, h) in [(160, 120), (320, 240), (640, 480)] {
+            assert_eq!(sample_row_step(NOISE_ROW_STEP, w, h), NOISE_ROW_STEP);
+            assert_eq!(sample_row_step(OFFSET_ROW_STEP, w, h), OFFSET_ROW_STEP);
+        }
+        let sampled = |base: usize, w: usize, h: usize| h.div_ceil(sample_row_step(base, w, h)) * w;
+        for base in [NOISE_ROW_STEP, OFFSET_ROW_STEP] {
+            let vga = sampled(base, 640, 480);
+            for (w, h) in [(768, 576), (1280, 720), (1920, 1080), (3840, 2160)] {
+                let n = sampled(base, w, h);
+                assert!(
+                    n <= vga + w && 2 * n >= vga,
+                    "{w}x{h} step {base}: {n} of {vga}"
+                );
+            }
+        }
+    }
 
     fn region(x0: u32, y0: u32, x1: u32, y1: u32) -> Region {
         let area = (x1 - x0) * (y1 - y0);

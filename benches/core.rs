@@ -126,17 +126,13 @@ fn bench_kernels(c: &mut Criterion) {
         group.bench_function("three_frame/fast", |b| {
             b.iter(|| difference::three_frame_foreground(f0, f1, f2, &bg, &mut m, &mut mv, step))
         });
-        let (frozen, protect) = (vec![0u8; n], vec![0u8; n]);
+        let protect = vec![0u8; n];
         let mut bg2 = bg.clone();
         group.bench_function("learn_background/reference", |b| {
-            b.iter(|| {
-                difference::learn_background_reference(
-                    f0, &mv, &frozen, &protect, &mut bg2, 41, 2048,
-                )
-            })
+            b.iter(|| difference::learn_background_reference(f0, &mv, &protect, &mut bg2, 41, 2048))
         });
         group.bench_function("learn_background/fast", |b| {
-            b.iter(|| difference::learn_background(f0, &mv, &frozen, &protect, &mut bg2, 41, 2048))
+            b.iter(|| difference::learn_background(f0, &mv, &protect, &mut bg2, 41, 2048))
         });
         let mut scratch = vec![0u8; n];
         let mut img = motion.clone();

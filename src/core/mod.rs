@@ -577,14 +577,13 @@ impl Core {
             return;
         }
         let rc = &self.config.regions;
-        morph::clean_up(
+        self.output.stats.motion_pixels = morph::clean_up(
             &mut b.motion,
             &mut b.scratch,
             b.width,
             rc.open_iterations,
             rc.close_iterations,
         );
-        self.output.stats.motion_pixels = morph::count_set(&b.motion);
         let vigil = self.config.mode == Mode::Vigil;
         let support = vigil.then_some(&b.moving[..]);
         self.labeller

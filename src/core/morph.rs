@@ -67,16 +67,18 @@ pub fn clean_up_reference(img: &mut [u8], scratch: &mut [u8], width: usize, open
 
 /// `open` openings then `close` closings, on the image packed 64 pixels to a word (kept in
 /// `scratch`, which must hold two packed copies; narrower images than that take the
-/// reference). The result is [`clean_up_reference`]'s.
-pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, close: u32) {
+/// reference). The result is [`clean_up_reference`]'s. Returns the pixels set after it,
+/// counted on the packed words when it packed them (a 64th of the bytes
+/// [`count_set`] would read).
+pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, close: u32) -> u32 {
     if open + close == 0 || width == 0 {
-        return;
+        return count_set(img);
     }
     let height = img.len() / width;
     let bytes = height * width.div_ceil(64) * 8;
     if scratch.len() < 2 * bytes {
         clean_up_reference(img, scratch, width, open, close);
-        return;
+        return count_set(img);
     }
     let (packed, rest) = scratch.split_at_mut(bytes);
     let spare = &mut rest[..bytes];
@@ -90,6 +92,8 @@ pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, clo
         packed_pass::<false>(packed, spare, width);
     }
     unpack(packed, width, img);
+    // The bits past each row's end are clear, so every set bit is a pixel.
+    (0..bytes / 8).map(|i| word(packed, i).count_ones()).sum()
 }
 
 simd::avx2_or_reference! {
@@ -344,14 +348,15 @@ mod tests {
 
     proptest::proptest! {
         /// The packed clean-up is the byte-wise one, across word boundaries and for
-        /// images too narrow to pack.
+        /// images too narrow to pack, and counts the pixels it leaves set.
         #[test]
         fn packed_matches_reference(w in 1usize..200, h in 1usize..9, open in 0u32..3, close in 0u32..3, density in 0.1f64..0.9, seed in proptest::collection::vec(0.0f64..1.0, 1600)) {
             let img: Vec<u8> = seed[..w * h].iter().map(|&r| u8::from(r < density)).collect();
             let (mut fast, mut slow) = (img.clone(), img.clone());
             let mut s = vec![0; w * h];
-            clean_up(&mut fast, &mut s, w, open, close);
+            let set = clean_up(&mut fast, &mut s, w, open, close);
             clean_up_reference(&mut slow, &mut s, w, open, close);
+            proptest::prop_assert_eq!(set, slow.iter().map(|&m| u32::from(m)).sum::<u32>());
             proptest::prop_assert_eq!(fast, slow);
         }
 

@@ -250,6 +250,11 @@ pub struct ClassifyConfig {
     /// only narrows a region, so one already this wide for its height is no person. Other
     /// cut regions do not vote (vigil mode only; 0 disables).
     pub entry_vehicle_aspect: f32,
+    /// ...and a region cut by the left or right border votes person when its visible
+    /// height over width is at least this and ID(x) calls it a person: a walker coming
+    /// into view is a tall slice from the first columns, so its history starts while it
+    /// enters (vigil mode only; 0 disables).
+    pub entry_person_aspect: f32,
     /// A potential target whose motion region grows or shrinks by more than this factor
     /// from one frame to the next is another object now (two merged, or one split off):
     /// its class histogram, age and travel start again (vigil mode only; 0 disables).
@@ -285,6 +290,7 @@ impl Default for ClassifyConfig {
             min_travel: 0.02,
             min_straightness: 0.4,
             entry_vehicle_aspect: 0.75,
+            entry_person_aspect: 2.0,
             max_area_change: 2.0,
             clutter_level: 2.0,
             clutter_half_life: 34.0,
@@ -576,6 +582,12 @@ impl CoreConfig {
             a.is_finite() && (0.0..=2.0).contains(&a),
             "classify.entry_vehicle_aspect",
             "must be 0 to 2 (height over width; 0 disables)",
+        );
+        let a = self.classify.entry_person_aspect;
+        check(
+            a == 0.0 || (a.is_finite() && a >= 1.0),
+            "classify.entry_person_aspect",
+            "must be 0 or at least 1 (height over width; 0 disables)",
         );
         let m = self.classify.max_area_change;
         check(

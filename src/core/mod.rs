@@ -604,14 +604,15 @@ impl Core {
         let b = &self.buf;
         let frame_pixels = b.width * b.height;
         let (w, h) = (b.width as u32, b.height as u32);
-        let entry_aspect = self.config.classify.entry_vehicle_aspect;
+        let cc = &self.config.classify;
+        let entry = (cc.entry_vehicle_aspect, cc.entry_person_aspect);
         for r in &self.regions {
             let f = Features::of_region(r, frame_pixels);
             let class = self.model.classify(&f);
             self.features.push(f);
             self.classes.push(class);
             let vote = if vigil {
-                border_vote(r, &f, class, (w, h), entry_aspect)
+                border_vote(r, &f, class, (w, h), entry)
             } else {
                 Some(class)
             };
@@ -1001,19 +1002,29 @@ impl Core {
 /// The vote of a region's ID(x) in vigil mode. A region cut by the image border has the
 /// shape of neither class (a car half in view stands like a person) and does not vote,
 /// unless a side cut has left it too wide for a person (`classify.entry_vehicle_aspect`):
-/// the cut only narrows a region, so a car entering votes before it is wholly in view.
+/// the cut only narrows a region, so a car entering votes before it is wholly in view. A
+/// side-cut region at least `classify.entry_person_aspect` times as tall as wide that
+/// ID(x) calls a person votes person: a walker entering is such a slice from its first
+/// columns (a car's first columns are as tall as the car but small, and ID(x) mostly
+/// calls them clutter; once wider the car votes vehicle).
 fn border_vote(
     r: &Region,
     f: &Features,
     class: TargetClass,
     (w, h): (u32, u32),
-    entry_aspect: f32,
+    (vehicle_aspect, person_aspect): (f32, f32),
 ) -> Option<TargetClass> {
     let side_cut = r.x0 == 0 || r.x1 >= w;
     if !side_cut && r.y0 > 0 && r.y1 < h {
         Some(class)
-    } else if side_cut && f.aspect < entry_aspect && class != TargetClass::Other {
+    } else if side_cut && f.aspect < vehicle_aspect && class != TargetClass::Other {
         Some(TargetClass::Vehicle)
+    } else if side_cut
+        && person_aspect > 0.0
+        && f.aspect >= person_aspect
+        && class == TargetClass::Human
+    {
+        Some(TargetClass::Human)
     } else {
         None
     }
@@ -1287,11 +1298,11 @@ mod tests {
     }
 
     #[test]
-    fn border_cut_regions_vote_only_when_too_wide_for_a_person() {
+    fn border_cut_regions_vote_only_when_too_wide_or_tall_enough() {
         let size = (320, 240);
         let vote = |r: Region, class| {
             let f = Features::of_region(&r, 320 * 240);
-            border_vote(&r, &f, class, size, 0.75)
+            border_vote(&r, &f, class, size, (0.75, 2.0))
         };
         use TargetClass::{Human, Other, Vehicle};
         // Wholly in view: its own class.
@@ -1299,8 +1310,16 @@ mod tests {
         // Half a car at the left border, 40 wide and 20 tall: a vehicle, whatever ID(x).
         assert_eq!(vote(region(0, 100, 40, 120), Human), Some(Vehicle));
         assert_eq!(vote(region(280, 100, 320, 120), Vehicle), Some(Vehicle));
-        // A walker's edge at the border, taller than wide: no vote.
-        assert_eq!(vote(region(0, 100, 8, 130), Human), None);
+        // A walker's first columns at a side border, over twice as tall as wide, that
+        // ID(x) calls a person: a person; called a vehicle or clutter: no vote.
+        assert_eq!(vote(region(0, 100, 8, 130), Human), Some(Human));
+        assert_eq!(vote(region(312, 100, 320, 130), Human), Some(Human));
+        assert_eq!(vote(region(0, 100, 8, 130), Vehicle), None);
+        assert_eq!(vote(region(0, 100, 8, 130), Other), None);
+        // Taller than wide but under twice: no vote.
+        assert_eq!(vote(region(0, 100, 20, 130), Human), None);
+        // Cut at the top: a tall slice proves nothing either.
+        assert_eq!(vote(region(100, 0, 108, 30), Human), None);
         // Wide but clutter to ID(x) (a swaying branch at the border): no vote.
         assert_eq!(vote(region(0, 100, 40, 120), Other), None);
         // Cut at the top or bottom: the cut shortens it, so wide proves nothing.
@@ -1309,7 +1328,10 @@ mod tests {
         // 0 disables the rule.
         let r = region(0, 100, 40, 120);
         let f = Features::of_region(&r, 320 * 240);
-        assert_eq!(border_vote(&r, &f, Human, size, 0.0), None);
+        assert_eq!(border_vote(&r, &f, Human, size, (0.0, 2.0)), None);
+        let r = region(0, 100, 8, 130);
+        let f = Features::of_region(&r, 320 * 240);
+        assert_eq!(border_vote(&r, &f, Human, size, (0.75, 0.0)), None);
     }
 
     #[test]

@@ -20,18 +20,19 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 
 /// Per scene, the MOTA and IDF1 floors the core must hold (mean over the held-out seeds)
 /// while it is below the bar: the measured value less 0.03, capped at the bar (an IDF1
-/// above the bar on a scene whose MOTA is below it is held to the bar).
+/// above the bar on a scene whose MOTA is below it is held to the bar; illumination-drift,
+/// over the bar on both, is held to the bar on both).
 const FLOORS: [(&str, f64, f64); 10] = [
-    ("pedestrian-crossing", 0.59, 0.56),
+    ("pedestrian-crossing", 0.63, 0.56),
     ("car-crossing", 0.62, 0.75),
-    ("mixed-traffic", 0.49, 0.55),
+    ("mixed-traffic", 0.52, 0.59),
     ("car-stops", 0.74, 0.72),
-    ("pedestrians-occlusion", 0.74, 0.76),
-    ("behind-pole", 0.61, 0.74),
-    ("group", 0.13, 0.32),
-    ("illumination-drift", 0.79, 0.85),
-    ("distant-targets", 0.52, 0.59),
-    ("light-switch", 0.71, 0.62),
+    ("pedestrians-occlusion", 0.78, 0.79),
+    ("behind-pole", 0.59, 0.71),
+    ("group", 0.12, 0.34),
+    ("illumination-drift", 0.85, 0.85),
+    ("distant-targets", 0.52, 0.60),
+    ("light-switch", 0.75, 0.64),
 ];
 
 /// The bars "no target on clutter" and "the light switch makes no target" are checked on

@@ -233,11 +233,10 @@ impl Core {
         &self.model
     }
 
-    /// Live reload (SIGHUP): new parameters and class models; tracks, potential targets and
-    /// the background are kept.
-    /// A change of mode or of smoothing forgets the previous frames and the background,
-    /// as a camera reconnect does: each mode keeps the frames it differences, so the
-    /// other mode's are stale.
+    /// Live reload (SIGHUP): new parameters and class models; tracks and potential targets
+    /// are kept, and so are the previous frames and the background unless the mode or the
+    /// smoothing changes. Such a change forgets them, as a camera reconnect does: each mode
+    /// keeps only the frames it differences, so the other mode's are stale.
     pub fn reconfigure(&mut self, config: CoreConfig, model: ClassifierModel) {
         let masks_changed = config.regions.ignore != self.config.regions.ignore;
         if config.mode != self.config.mode

@@ -136,16 +136,18 @@ fn bench_kernels(c: &mut Criterion) {
         });
         let mut scratch = vec![0u8; n];
         let mut img = motion.clone();
+        // The default clean-up: a closing of the configured size.
+        let close = CoreConfig::default().regions.close_iterations;
         group.bench_function("clean_up/reference", |b| {
             b.iter(|| {
                 img.copy_from_slice(&motion);
-                morph::clean_up_reference(&mut img, &mut scratch, w, 0, 2)
+                morph::clean_up_reference(&mut img, &mut scratch, w, 0, close)
             })
         });
         group.bench_function("clean_up/fast", |b| {
             b.iter(|| {
                 img.copy_from_slice(&motion);
-                morph::clean_up(&mut img, &mut scratch, w, 0, 2)
+                morph::clean_up(&mut img, &mut scratch, w, 0, close)
             })
         });
         let planes = Planes {

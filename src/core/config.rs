@@ -138,9 +138,11 @@ impl Default for BackgroundConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RegionsConfig {
-    /// 3x3 openings (erode then dilate) on the motion image: removes isolated noise pixels.
+    /// Size of the opening on the motion image (this many 3x3 erosions, then as many
+    /// dilations; 0 = none): removes noise specks up to 2 x this many pixels across.
     pub open_iterations: u32,
-    /// 3x3 closings (dilate then erode) after the openings: fills small gaps in a target.
+    /// Size of the closing after the opening (this many 3x3 dilations, then as many
+    /// erosions): fills gaps in a target up to 2 x this many pixels wide.
     pub close_iterations: u32,
     /// Regions with fewer pixels are noise (the paper: under 5x5 pixels targets are
     /// temporally unstable).
@@ -211,7 +213,7 @@ impl Default for RegionsConfig {
     fn default() -> Self {
         RegionsConfig {
             open_iterations: 0,
-            close_iterations: 2,
+            close_iterations: 1,
             min_area: 25,
             ignore: Vec::new(),
             join_gap: 0.25,

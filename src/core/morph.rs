@@ -53,19 +53,27 @@ pub fn dilate(img: &mut [u8], scratch: &mut [u8], width: usize) {
     vertical::<true>(scratch, img, width);
 }
 
-/// `open` openings then `close` closings, byte by byte: the reference of [`clean_up`].
+/// An opening of size `open` (`open` erosions, then as many dilations: the opening by a
+/// (2 open + 1)-pixel square), then a closing of size `close` (`close` dilations, then as
+/// many erosions), byte by byte: the reference of [`clean_up`]. This is what OpenCV's
+/// `morphologyEx` does with `iterations`; repeating a 3x3 closing instead would change
+/// nothing after the first, since a closing is idempotent.
 pub fn clean_up_reference(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, close: u32) {
     for _ in 0..open {
         erode(img, scratch, width);
+    }
+    for _ in 0..open {
         dilate(img, scratch, width);
     }
     for _ in 0..close {
         dilate(img, scratch, width);
+    }
+    for _ in 0..close {
         erode(img, scratch, width);
     }
 }
 
-/// `open` openings then `close` closings, on the image packed 64 pixels to a word (kept in
+/// An opening of size `open`, then a closing of size `close`, on the image packed 64 pixels to a word (kept in
 /// `scratch`, which must hold two packed copies; narrower images than that take the
 /// reference). The result is [`clean_up_reference`]'s. Returns the pixels set after it,
 /// counted on the packed words when it packed them (a 64th of the bytes
@@ -85,10 +93,14 @@ pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, clo
     pack(img, width, packed);
     for _ in 0..open {
         packed_pass::<false>(packed, spare, width);
+    }
+    for _ in 0..open {
         packed_pass::<true>(packed, spare, width);
     }
     for _ in 0..close {
         packed_pass::<true>(packed, spare, width);
+    }
+    for _ in 0..close {
         packed_pass::<false>(packed, spare, width);
     }
     unpack(packed, width, img);
@@ -344,6 +356,35 @@ mod tests {
         let mut d = img.clone();
         dilate(&mut d, &mut s, 5);
         assert!(d.iter().all(|&v| v == 1));
+    }
+
+    /// A closing of size n bridges gaps of up to 2n pixels: two blocks 4 pixels apart stay
+    /// apart after a size-1 closing, however often repeated (a closing is idempotent), and
+    /// are joined by a size-2 one.
+    #[test]
+    fn closing_size_is_the_gap_it_bridges() {
+        let (w, h) = (20, 9);
+        let mut img = vec![0u8; w * h];
+        for y in 3..6 {
+            for x in (5..8).chain(12..15) {
+                img[y * w + x] = 1;
+            }
+        }
+        let closed = |n: u32, times: usize| {
+            let mut out = img.clone();
+            let mut s = vec![0; out.len()];
+            for _ in 0..times {
+                clean_up_reference(&mut out, &mut s, w, 0, n);
+            }
+            out
+        };
+        let gap = |m: &[u8]| (8..12).filter(|&x| m[4 * w + x] == 0).count();
+        assert_eq!(gap(&closed(1, 1)), 4);
+        assert_eq!(closed(1, 3), closed(1, 1));
+        assert_eq!(gap(&closed(2, 1)), 0);
+        // Away from the image border a closing adds nothing but the bridge.
+        let added: usize = (0..w * h).filter(|&i| closed(2, 1)[i] > img[i]).count();
+        assert_eq!(added, 3 * 4);
     }
 
     proptest::proptest! {

@@ -21,7 +21,7 @@
 
 use std::collections::BTreeMap;
 
-use vigil::core::{ClassifierModel, CoreConfig};
+use vigil::core::{ClassifierModel, CoreConfig, Mode};
 use vigil::synth::RenderOptions;
 
 use super::{SCENES, SceneRun, run_scene_with};
@@ -266,11 +266,11 @@ fn run(scene: &str, seed: u64) -> SceneRun {
         shadows: std::env::var("VIGIL_NOSHADOW").is_err(),
         ..RenderOptions::default()
     };
-    run_scene_with(
-        scene,
-        seed,
-        &config(),
-        &ClassifierModel::builtin(),
-        &options,
-    )
+    let config = config();
+    // Each mode with the model fitted to its motion regions.
+    let model = match config.mode {
+        Mode::Paper => ClassifierModel::builtin_paper(),
+        Mode::Vigil => ClassifierModel::builtin(),
+    };
+    run_scene_with(scene, seed, &config, &model, &options)
 }

@@ -337,9 +337,17 @@ pub struct TrackingConfig {
     pub stop_speed: f32,
     /// Frames below `stop_speed` before a target.stopped event.
     pub stop_frames: u32,
-    /// Pixels the reported box is shrunk by on each side in vigil mode with smoothing: the
-    /// 3x3 smoothing spreads a target's motion region about a pixel past its edges.
+    /// Pixels the reported box is shrunk by at its left and right in vigil mode with
+    /// smoothing: the 3x3 smoothing spreads a target's motion region about a pixel past its
+    /// edges.
     pub report_inset: f32,
+    /// Pixels the reported box is shrunk by at its top (vigil mode with smoothing): the top
+    /// of an upright target is narrow (a head), which the smoothing dilutes rather than
+    /// spreads, so it has no halo.
+    pub report_inset_top: f32,
+    /// Pixels the reported box is shrunk by at its bottom (vigil mode with smoothing): the
+    /// halo, and the contact shadow under the feet or wheels.
+    pub report_inset_bottom: f32,
     /// A target tracked for `min_reach_frames` whose centre has not got `min_reach` x the
     /// image width from where it was first tracked, and that has not stopped, is lost:
     /// fragments of swaying foliage stay in place. Checked again every `min_reach_frames`,
@@ -370,6 +378,8 @@ impl Default for TrackingConfig {
             stop_speed: 0.3,
             stop_frames: 10,
             report_inset: 1.0,
+            report_inset_top: 0.0,
+            report_inset_bottom: 2.0,
             min_reach_frames: 24,
             min_reach: 0.02,
             park_people: false,
@@ -602,11 +612,17 @@ impl CoreConfig {
             "tracking.min_reach",
             "must be 0 to 1 (a share of the image width)",
         );
-        check(
-            t.report_inset.is_finite() && (0.0..=4.0).contains(&t.report_inset),
-            "tracking.report_inset",
-            "must be 0 to 4 pixels",
-        );
+        for (inset, key) in [
+            (t.report_inset, "tracking.report_inset"),
+            (t.report_inset_top, "tracking.report_inset_top"),
+            (t.report_inset_bottom, "tracking.report_inset_bottom"),
+        ] {
+            check(
+                inset.is_finite() && (0.0..=4.0).contains(&inset),
+                key,
+                "must be 0 to 4 pixels",
+            );
+        }
         errs
     }
 }

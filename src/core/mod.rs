@@ -898,7 +898,12 @@ impl Core {
             t.reported = !self.in_clutter(p.region.x0, p.region.y0, p.region.x1, p.region.y1);
         }
         if vigil && self.config.background.smooth {
-            t.report_inset = self.config.tracking.report_inset;
+            let tc = &self.config.tracking;
+            t.report_inset = track::Inset {
+                side: tc.report_inset,
+                top: tc.report_inset_top,
+                bottom: tc.report_inset_bottom,
+            };
         }
         if vigil {
             t.image_size = (self.buf.width as f32, self.buf.height as f32);

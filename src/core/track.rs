@@ -108,9 +108,10 @@ pub struct Track {
     pub lost: bool,
     /// This frame's match, between matching and updating.
     pub pending: Match,
-    /// Pixels the reported box is shrunk by on each side: the 3x3 smoothing before
-    /// differencing spreads a target's motion region one pixel beyond its edges.
-    pub report_inset: f32,
+    /// Pixels the reported box is shrunk by: the 3x3 smoothing before differencing
+    /// spreads a target's motion region about a pixel beyond its edges, but not above a
+    /// narrow top, and a contact shadow lies under its bottom.
+    pub report_inset: Inset,
     /// The image the reported box is clipped to (width, height; 0 = not clipped).
     pub image_size: (f32, f32),
     /// Box centre when the track was made, and the farthest the centre has been from it
@@ -124,6 +125,14 @@ pub struct Track {
     /// Columns of the last matched region that are its cast shadow, left and right: the
     /// reported box leaves them out.
     pub shadow: (u16, u16),
+}
+
+/// Pixels a reported box is shrunk by: at its left and right, top and bottom.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Inset {
+    pub side: f32,
+    pub top: f32,
+    pub bottom: f32,
 }
 
 fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
@@ -261,7 +270,7 @@ impl Track {
             reported: true,
             lost: false,
             pending: Match::default(),
-            report_inset: 0.0,
+            report_inset: Inset::default(),
             image_size: (0.0, 0.0),
             origin: bbox.centre(),
             reach: 0.0,
@@ -483,29 +492,10 @@ impl Track {
         self.reported && self.class != TargetClass::Other && (!vigil || self.since_good <= 1)
     }
 
-    /// The box as reported: shrunk by `report_inset` on each side and clipped to the image
-    /// (a target leaving the image is seen only in part).
+    /// The box as reported: less its shadow, shrunk by `report_inset` and clipped to the
+    /// image (a target leaving the image is seen only in part).
     pub fn reported_box(&self) -> FBox {
-        let b = &self.bbox;
-        // Never more than a third of the box to each side's shadow.
-        let sl = f32::from(self.shadow.0).min(b.width / 3.0);
-        let sr = f32::from(self.shadow.1).min(b.width / 3.0);
-        let k = self.report_inset.min(0.25 * b.width).min(0.25 * b.height);
-        let (mut x0, mut y0) = (b.left + sl + k, b.top + k);
-        let (mut x1, mut y1) = (b.left + b.width - sr - k, b.top + b.height - k);
-        let (w, h) = self.image_size;
-        if w > 0.0 && h > 0.0 {
-            x0 = x0.clamp(0.0, w - 1.0);
-            y0 = y0.clamp(0.0, h - 1.0);
-            x1 = x1.clamp(x0 + 1.0, w);
-            y1 = y1.clamp(y0 + 1.0, h);
-        }
-        FBox {
-            left: x0,
-            top: y0,
-            width: x1 - x0,
-            height: y1 - y0,
-        }
+        reported_box(&self.bbox, self.shadow, self.report_inset, self.image_size)
     }
 
     /// Writes the track into `t` (reusing its trajectory buffer).
@@ -539,6 +529,32 @@ impl Track {
     }
 }
 
+/// `b` less its side shadow columns (never more than a third of its width a side), shrunk
+/// by `inset` (never more than a quarter of its width or height), clipped to an image of
+/// `size` (0 = not clipped).
+fn reported_box(b: &FBox, shadow: (u16, u16), inset: Inset, size: (f32, f32)) -> FBox {
+    let sl = f32::from(shadow.0).min(b.width / 3.0);
+    let sr = f32::from(shadow.1).min(b.width / 3.0);
+    let k = inset.side.min(0.25 * b.width).min(0.25 * b.height);
+    let kt = inset.top.min(0.25 * b.height);
+    let kb = inset.bottom.min(0.25 * b.height);
+    let (mut x0, mut y0) = (b.left + sl + k, b.top + kt);
+    let (mut x1, mut y1) = (b.left + b.width - sr - k, b.top + b.height - kb);
+    let (w, h) = size;
+    if w > 0.0 && h > 0.0 {
+        x0 = x0.clamp(0.0, w - 1.0);
+        y0 = y0.clamp(0.0, h - 1.0);
+        x1 = x1.clamp(x0 + 1.0, w);
+        y1 = y1.clamp(y0 + 1.0, h);
+    }
+    FBox {
+        left: x0,
+        top: y0,
+        width: x1 - x0,
+        height: y1 - y0,
+    }
+}
+
 /// Two tracks on one object (a target split by differencing and classified twice): when
 /// their boxes overlap (IoU > 0.5) and they move alike for 3 frames, the younger is dropped.
 /// Crossing targets overlap too, but move differently.
@@ -562,5 +578,47 @@ pub fn drop_duplicates(tracks: &mut [Track]) {
         if t.dup_frames >= 3 {
             t.lost = true;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fbox(left: f32, top: f32, width: f32, height: f32) -> FBox {
+        FBox {
+            left,
+            top,
+            width,
+            height,
+        }
+    }
+
+    #[test]
+    fn reported_box_leaves_out_shadow_and_insets() {
+        let inset = Inset {
+            side: 1.0,
+            top: 0.0,
+            bottom: 2.0,
+        };
+        // A walker's region 10 wide, 30 high, with 2 shadow columns at its left.
+        let b = fbox(10.0, 20.0, 10.0, 30.0);
+        assert_eq!(
+            reported_box(&b, (2, 0), inset, (0.0, 0.0)),
+            fbox(13.0, 20.0, 6.0, 28.0)
+        );
+        // A distant walker 4 x 6: no inset over a quarter of the box.
+        let b = fbox(100.0, 50.0, 4.0, 6.0);
+        assert_eq!(
+            reported_box(&b, (0, 0), inset, (0.0, 0.0)),
+            fbox(101.0, 50.0, 2.0, 4.5)
+        );
+        // The shadow never takes over a third a side; the box is clipped to the image.
+        let b = fbox(-3.0, 230.0, 30.0, 20.0);
+        let none = Inset::default();
+        assert_eq!(
+            reported_box(&b, (20, 20), none, (320.0, 240.0)),
+            fbox(7.0, 230.0, 10.0, 10.0)
+        );
     }
 }

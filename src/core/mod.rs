@@ -328,7 +328,7 @@ impl Core {
             self.consistency(seq, frame);
         }
         let t4 = clock.now_ns();
-        self.freeze_tracked();
+        self.collect_frozen_rects();
         self.rotate();
         self.fill_output();
         let s = &mut self.output.stats;
@@ -949,7 +949,7 @@ impl Core {
 
     /// The background must not learn tracked targets (vigil mode): their boxes, for the
     /// next frame's learning.
-    fn freeze_tracked(&mut self) {
+    fn collect_frozen_rects(&mut self) {
         let b = &mut self.buf;
         b.frozen_rects.clear();
         let bc = &self.config.background;

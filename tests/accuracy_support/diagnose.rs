@@ -9,15 +9,10 @@
 //! `VIGIL_SEEDS` (default 101,102,103), `VIGIL_SCENES` (default all), `VIGIL_EARLY=1` (each
 //! object's first frame and first matched frame, first seed), `VIGIL_VERBOSE=1`
 //! (each miss of the first seed), `VIGIL_CLASSES=1` (matched predicted ids and classes per
-//! object), `VIGIL_NOSHADOW=1` (render without contact shadows), and `VIGIL_SHADOW`,
-//! `VIGIL_TCLASS`, `VIGIL_TRAVEL`, `VIGIL_STRAIGHT`, `VIGIL_JOIN`, `VIGIL_SPLIT`,
-//! `VIGIL_SPLIT_TALL`, `VIGIL_INSET`, `VIGIL_REACH`, `VIGIL_REACH_FRAMES`, `VIGIL_CLUTTER`,
-//! `VIGIL_STATIC` to override `background.shadow_ratio`, `classify.t_class`, `classify.min_travel`,
-//! `classify.min_straightness`, `regions.join_gap`, `regions.split_dip`,
-//! `regions.split_tall`, `tracking.report_inset`, `tracking.min_reach`,
-//! `tracking.min_reach_frames`, `classify.clutter_level` and `regions.static_min_width`.
-//! `VIGIL_SET` sets any key of the core's config: `VIGIL_SET='tracking.alpha=0.3;
-//! classify.gate=0.1'` (TOML values, `;` between keys; applied after the others).
+//! object) and `VIGIL_NOSHADOW=1` (render without contact shadows). `VIGIL_SET` sets any
+//! key of the core's config: `VIGIL_SET='tracking.alpha=0.3;
+//! classify.gate=0.1'` (TOML values, `;` between keys; `mode='paper'` runs paper mode with
+//! the paper's model).
 
 use std::collections::BTreeMap;
 
@@ -196,46 +191,9 @@ pub fn diagnose() {
     println!("mean MOTA {:.3} IDF1 {:.3}", sum_mota / n, sum_idf1 / n);
 }
 
-/// The core's config, with the overrides the environment asks for.
+/// The core's config, with the overrides `VIGIL_SET` asks for.
 fn config() -> CoreConfig {
-    let mut cfg = CoreConfig::default();
-    let var = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f32>().expect(k));
-    if let Some(v) = var("VIGIL_SHADOW") {
-        cfg.background.shadow_ratio = v;
-    }
-    if let Some(v) = var("VIGIL_TCLASS") {
-        cfg.classify.t_class = v as u32;
-    }
-    if let Some(v) = var("VIGIL_TRAVEL") {
-        cfg.classify.min_travel = v;
-    }
-    if let Some(v) = var("VIGIL_STRAIGHT") {
-        cfg.classify.min_straightness = v;
-    }
-    if let Some(v) = var("VIGIL_JOIN") {
-        cfg.regions.join_gap = v;
-    }
-    if let Some(v) = var("VIGIL_SPLIT") {
-        cfg.regions.split_dip = v;
-    }
-    if let Some(v) = var("VIGIL_SPLIT_TALL") {
-        cfg.regions.split_tall = v;
-    }
-    if let Some(v) = var("VIGIL_INSET") {
-        cfg.tracking.report_inset = v;
-    }
-    if let Some(v) = var("VIGIL_REACH") {
-        cfg.tracking.min_reach = v;
-    }
-    if let Some(v) = var("VIGIL_REACH_FRAMES") {
-        cfg.tracking.min_reach_frames = v as u32;
-    }
-    if let Some(v) = var("VIGIL_CLUTTER") {
-        cfg.classify.clutter_level = v;
-    }
-    if let Some(v) = var("VIGIL_STATIC") {
-        cfg.regions.static_min_width = v as u32;
-    }
+    let cfg = CoreConfig::default();
     match std::env::var("VIGIL_SET") {
         Ok(set) => with_keys(&cfg, &set),
         Err(_) => cfg,

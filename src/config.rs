@@ -362,14 +362,10 @@ impl Config {
     }
 
     /// The classifier model: the file `classifier.model` names, or the built-in one of
-    /// the core's mode (paper-mode regions are difference edges, vigil-mode regions whole
-    /// objects: each mode has its own fitted model).
+    /// the core's mode ([`ClassifierModel::builtin_for`]).
     pub fn classifier_model(&self) -> Result<ClassifierModel, ConfigError> {
         if self.classifier.model.is_empty() {
-            return Ok(match self.core.mode {
-                crate::core::Mode::Paper => ClassifierModel::builtin_paper(),
-                crate::core::Mode::Vigil => ClassifierModel::builtin(),
-            });
+            return Ok(ClassifierModel::builtin_for(self.core.mode));
         }
         let path = PathBuf::from(&self.classifier.model);
         let origin = path.display().to_string();

@@ -133,6 +133,15 @@ impl ClassifierModel {
         Self::from_toml_str(BUILTIN_PAPER).expect("config/classifier-paper.toml is valid (tested)")
     }
 
+    /// The built-in model of a core mode: paper-mode regions are difference edges,
+    /// vigil-mode regions whole objects, so each mode has its own fitted model.
+    pub fn builtin_for(mode: super::Mode) -> Self {
+        match mode {
+            super::Mode::Paper => Self::builtin_paper(),
+            super::Mode::Vigil => Self::builtin(),
+        }
+    }
+
     /// Parses and checks a model.
     pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
         let f: ModelFile = toml::from_str(text).map_err(|e| ModelError::Toml(e.to_string()))?;

@@ -16,7 +16,7 @@
 
 use std::collections::BTreeMap;
 
-use vigil::core::{ClassifierModel, CoreConfig, Mode};
+use vigil::core::{ClassifierModel, CoreConfig};
 use vigil::synth::RenderOptions;
 
 use super::{SCENES, SceneRun, run_scene_with};
@@ -225,10 +225,6 @@ fn run(scene: &str, seed: u64) -> SceneRun {
         ..RenderOptions::default()
     };
     let config = config();
-    // Each mode with the model fitted to its motion regions.
-    let model = match config.mode {
-        Mode::Paper => ClassifierModel::builtin_paper(),
-        Mode::Vigil => ClassifierModel::builtin(),
-    };
+    let model = ClassifierModel::builtin_for(config.mode);
     run_scene_with(scene, seed, &config, &model, &options)
 }

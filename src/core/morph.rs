@@ -59,25 +59,30 @@ pub fn dilate(img: &mut [u8], scratch: &mut [u8], width: usize) {
 /// `morphologyEx` does with `iterations`; repeating a 3x3 closing instead would change
 /// nothing after the first, since a closing is idempotent.
 pub fn clean_up_reference(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, close: u32) {
-    for _ in 0..open {
-        erode(img, scratch, width);
-    }
-    for _ in 0..open {
-        dilate(img, scratch, width);
-    }
-    for _ in 0..close {
-        dilate(img, scratch, width);
-    }
-    for _ in 0..close {
-        erode(img, scratch, width);
+    for dilation in passes(open, close) {
+        if dilation {
+            dilate(img, scratch, width);
+        } else {
+            erode(img, scratch, width);
+        }
     }
 }
 
-/// An opening of size `open`, then a closing of size `close`, on the image packed 64 pixels to a word (kept in
-/// `scratch`, which must hold two packed copies; narrower images than that take the
-/// reference). The result is [`clean_up_reference`]'s. Returns the pixels set after it,
-/// counted on the packed words when it packed them (a 64th of the bytes
-/// [`count_set`] would read).
+/// The 3x3 passes of an opening of size `open` then a closing of size `close`, in order:
+/// `true` a dilation, `false` an erosion.
+fn passes(open: u32, close: u32) -> impl Iterator<Item = bool> {
+    let run = |n: u32, dilation: bool| std::iter::repeat_n(dilation, n as usize);
+    run(open, false)
+        .chain(run(open, true))
+        .chain(run(close, true))
+        .chain(run(close, false))
+}
+
+/// An opening of size `open`, then a closing of size `close`, on the image packed 64
+/// pixels to a word (kept in `scratch`, which must hold two packed copies; narrower images
+/// than that take the reference). The result is [`clean_up_reference`]'s. Returns the
+/// pixels set after it, counted on the packed words when it packed them (a 64th of the
+/// bytes [`count_set`] would read).
 pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, close: u32) -> u32 {
     if open + close == 0 || width == 0 {
         return count_set(img);
@@ -91,17 +96,12 @@ pub fn clean_up(img: &mut [u8], scratch: &mut [u8], width: usize, open: u32, clo
     let (packed, rest) = scratch.split_at_mut(bytes);
     let spare = &mut rest[..bytes];
     pack(img, width, packed);
-    for _ in 0..open {
-        packed_pass::<false>(packed, spare, width);
-    }
-    for _ in 0..open {
-        packed_pass::<true>(packed, spare, width);
-    }
-    for _ in 0..close {
-        packed_pass::<true>(packed, spare, width);
-    }
-    for _ in 0..close {
-        packed_pass::<false>(packed, spare, width);
+    for dilation in passes(open, close) {
+        if dilation {
+            packed_pass::<true>(packed, spare, width);
+        } else {
+            packed_pass::<false>(packed, spare, width);
+        }
     }
     unpack(packed, width, img);
     // The bits past each row's end are clear, so every set bit is a pixel.

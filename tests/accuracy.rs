@@ -23,13 +23,13 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// above the bar on a scene whose MOTA is below it is held to the bar; illumination-drift,
 /// over the bar on both, is held to the bar on both).
 const FLOORS: [(&str, f64, f64); 10] = [
-    ("pedestrian-crossing", 0.67, 0.57),
+    ("pedestrian-crossing", 0.70, 0.83),
     ("car-crossing", 0.62, 0.75),
-    ("mixed-traffic", 0.55, 0.61),
+    ("mixed-traffic", 0.56, 0.61),
     ("car-stops", 0.74, 0.72),
     ("pedestrians-occlusion", 0.78, 0.79),
     ("behind-pole", 0.61, 0.71),
-    ("group", 0.13, 0.35),
+    ("group", 0.16, 0.39),
     ("illumination-drift", 0.85, 0.85),
     ("distant-targets", 0.53, 0.60),
     ("light-switch", 0.76, 0.64),

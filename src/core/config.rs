@@ -361,6 +361,21 @@ pub struct TrackingConfig {
     /// background correlates with itself and kept person tracks on nothing; a person
     /// standing still is kept while their region has moving pixels.
     pub park_people: bool,
+    /// A track whose template matched where it was (no region) takes the box of a moving
+    /// region around that match that votes its class, whatever its size, if the region is
+    /// at most this many times the largest box the track has had (vigil mode; 0
+    /// disables): a walker split at the waist for a few frames grows back to whole.
+    pub regrow_max: f32,
+    /// Frames over which the memory of that largest box halves, so a track that was once
+    /// merged with a neighbour does not grow over it later.
+    pub regrow_half_life: f32,
+}
+
+impl TrackingConfig {
+    /// The per-frame fading factor of a track's largest box, from its half-life.
+    pub fn regrow_keep(&self) -> f32 {
+        0.5f32.powf(1.0 / self.regrow_half_life)
+    }
 }
 
 impl Default for TrackingConfig {
@@ -383,6 +398,8 @@ impl Default for TrackingConfig {
             min_reach_frames: 24,
             min_reach: 0.02,
             park_people: false,
+            regrow_max: 1.2,
+            regrow_half_life: 34.0,
         }
     }
 }
@@ -612,6 +629,18 @@ impl CoreConfig {
             "tracking.min_reach",
             "must be 0 to 1 (a share of the image width)",
         );
+        let g = t.regrow_max;
+        check(
+            g == 0.0 || (g.is_finite() && g >= 1.0),
+            "tracking.regrow_max",
+            "must be at least 1 (a factor), or 0 to disable",
+        );
+        let h = t.regrow_half_life;
+        check(
+            h.is_finite() && h > 0.0,
+            "tracking.regrow_half_life",
+            "must be above 0 frames",
+        );
         for (inset, key) in [
             (t.report_inset, "tracking.report_inset"),
             (t.report_inset_top, "tracking.report_inset_top"),
@@ -663,6 +692,23 @@ mod tests {
         assert!(errs[0].starts_with("difference.k: "));
         assert!(errs[1].starts_with("regions.ignore[0]: "));
         assert!(errs[2].starts_with("tracking.alpha: "));
+    }
+
+    #[test]
+    fn regrowth_keys_are_checked() {
+        let mut c = CoreConfig::default();
+        c.tracking.regrow_max = 0.5;
+        c.tracking.regrow_half_life = 0.0;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 2, "{errs:?}");
+        assert!(errs[0].starts_with("tracking.regrow_max: "));
+        assert!(errs[1].starts_with("tracking.regrow_half_life: "));
+        c.tracking.regrow_max = 0.0;
+        c.tracking.regrow_half_life = 34.0;
+        assert!(c.validate().is_empty());
+        // The largest box's memory halves in regrow_half_life frames.
+        let keep = c.tracking.regrow_keep();
+        assert!((keep.powf(34.0) - 0.5).abs() < 1e-4, "{keep}");
     }
 }
 

@@ -726,7 +726,20 @@ impl Core {
         while i < self.tracks.len() {
             let t = &self.tracks[i];
             let planes = self.buf.planes(frame);
-            let m = track::best_match(t, planes, &self.regions, &tc, vigil, &mut self.searcher);
+            let mut m = track::best_match(t, planes, &self.regions, &tc, vigil, &mut self.searcher);
+            if vigil && tc.regrow_max > 0.0 && m.region.is_none() && m.score >= tc.ncc_min {
+                let at = t.template_box(&m);
+                let (regions, votes) = (&self.regions, &self.votes);
+                m.region = track::regrowth_region(
+                    &at,
+                    t.class,
+                    t.peak_area,
+                    regions,
+                    votes,
+                    tc.regrow_max,
+                );
+                m.regrow = m.region.is_some();
+            }
             if let Some(r) = m.region {
                 self.claims[r] = self.claims[r].saturating_add(1);
             }

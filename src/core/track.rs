@@ -16,6 +16,9 @@ pub struct Match {
     pub top: i32,
     /// The motion region matched, or `None` for R_n(0) (the previous position).
     pub region: Option<usize>,
+    /// The region was not matched but found around the template's match by
+    /// [`regrowth_region`]: the track takes its box whatever its size.
+    pub regrow: bool,
 }
 
 /// A box in floating-point pixels.
@@ -41,7 +44,7 @@ impl FBox {
         (self.left + self.width / 2.0, self.top + self.height / 2.0)
     }
 
-    fn area(&self) -> f32 {
+    pub fn area(&self) -> f32 {
         self.width * self.height
     }
 
@@ -125,6 +128,10 @@ pub struct Track {
     /// Columns of the last matched region that are its cast shadow, left and right: the
     /// reported box leaves them out.
     pub shadow: (u16, u16),
+    /// The largest box area the track has taken from a motion region, fading with
+    /// `tracking.regrow_half_life`: the size a target shrunk by a split region may grow
+    /// back to (vigil mode).
+    pub peak_area: f32,
 }
 
 /// Pixels a reported box is shrunk by: at its left and right, top and bottom.
@@ -182,6 +189,7 @@ pub fn best_match(
                 left: l,
                 top: tp,
                 region: Some(i),
+                regrow: false,
             };
         }
     }
@@ -191,6 +199,7 @@ pub fn best_match(
         left: l0,
         top: t0,
         region: None,
+        regrow: false,
     };
     if vigil && speed > 0.5 {
         let (s, l, tp) = search.search(
@@ -204,6 +213,7 @@ pub fn best_match(
                 left: l,
                 top: tp,
                 region: None,
+                regrow: false,
             };
         }
     }
@@ -218,7 +228,51 @@ pub fn best_match(
     }
 }
 
+/// Pixels a region's box may fall short of the template's matched box, a side, and still
+/// count as holding it (the halo of the smoothing comes and goes).
+const REGROW_MARGIN: f32 = 2.0;
+
+/// The motion region a track whose template matched R_n(0) (no region) should take the
+/// box of (vigil mode): a moving region that holds the template's matched box `at` (within
+/// [`REGROW_MARGIN`]), votes the track's class, and is at most `max_growth` x the track's
+/// `peak_area`. A walker whose clothing is near the background's grey at the waist comes
+/// out, for a few frames, as an upper and a lower region; the track takes the upper one,
+/// its template is re-trained on it, and once the walker's region is whole again it is
+/// more than 2.5 times the track's box, so it was never taken back, and the track
+/// reported half a person for the rest of its life. The `peak_area` bound keeps a track
+/// from growing over its neighbours in a merged region.
+pub fn regrowth_region(
+    at: &FBox,
+    class: TargetClass,
+    peak_area: f32,
+    regions: &[Region],
+    votes: &[Option<TargetClass>],
+    max_growth: f32,
+) -> Option<usize> {
+    let m = REGROW_MARGIN;
+    regions.iter().zip(votes).position(|(r, &vote)| {
+        let b = FBox::of_region(r);
+        r.is_moving()
+            && vote == Some(class)
+            && b.area() <= max_growth * peak_area
+            && b.left <= at.left + m
+            && b.top <= at.top + m
+            && b.left + b.width >= at.left + at.width - m
+            && b.top + b.height >= at.top + at.height - m
+    })
+}
+
 impl Track {
+    /// The template's box at a match.
+    pub fn template_box(&self, m: &Match) -> FBox {
+        FBox {
+            left: m.left as f32,
+            top: m.top as f32,
+            width: self.template.width as f32,
+            height: self.template.height as f32,
+        }
+    }
+
     /// A new track from a potential target just classified: the template is trained on
     /// its motion region (§4: "classified motion regions are used as training templates").
     pub fn new(
@@ -277,6 +331,7 @@ impl Track {
             checkpoint: bbox.centre(),
             tracked: 0,
             shadow: (0, 0),
+            peak_area: bbox.area(),
         };
         track.push_trajectory();
         track
@@ -313,13 +368,17 @@ impl Track {
                 .map(|r| FBox::of_region(&r))
                 .filter(|b| {
                     let ratio = b.area() / self.bbox.area().max(1.0);
-                    (0.4..=2.5).contains(&ratio) || !vigil
+                    (0.4..=2.5).contains(&ratio) || !vigil || m.regrow
                 });
             let crop = if tc.motion_crop {
                 Crop::from_velocity(self.velocity.0, self.velocity.1)
             } else {
                 Crop::default()
             };
+            self.peak_area *= tc.regrow_keep();
+            if let Some(b) = region_box {
+                self.peak_area = self.peak_area.max(b.area());
+            }
             self.bbox = match region_box {
                 Some(b) if vigil => b,
                 Some(b) => b.cropped(crop),
@@ -619,6 +678,64 @@ mod tests {
         assert_eq!(
             reported_box(&b, (20, 20), none, (320.0, 240.0)),
             fbox(7.0, 230.0, 10.0, 10.0)
+        );
+    }
+
+    fn region(x0: u32, y0: u32, x1: u32, y1: u32, support: u32) -> Region {
+        let area = (x1 - x0) * (y1 - y0);
+        Region {
+            x0,
+            y0,
+            x1,
+            y1,
+            area,
+            perimeter: 2 * (x1 - x0 + y1 - y0),
+            cx: (x0 + x1) as f32 / 2.0,
+            cy: (y0 + y1) as f32 / 2.0,
+            support,
+        }
+    }
+
+    #[test]
+    fn a_track_split_at_the_waist_regrows_to_the_whole_walker() {
+        use TargetClass::{Human, Vehicle};
+        // The track was a walker's whole 40 x 68 box; it took the upper half, 21 x 41,
+        // when the walker's region split. The template matched there again.
+        let peak = 40.0 * 68.0;
+        let at = fbox(40.0, 162.0, 21.0, 41.0);
+        let whole = region(37, 157, 77, 225, 400);
+        assert_eq!(
+            regrowth_region(&at, Human, peak, &[whole], &[Some(Human)], 1.2),
+            Some(0)
+        );
+        // The first region that holds the match is taken; one beside it is not.
+        let beside = region(100, 157, 140, 225, 400);
+        assert_eq!(
+            regrowth_region(
+                &at,
+                Human,
+                peak,
+                &[beside, whole],
+                &[Some(Human), Some(Human)],
+                1.2
+            ),
+            Some(1)
+        );
+        // Not a region of another class, one without moving pixels (a ghost), one that
+        // does not hold the match (short of it by more than 2 pixels at the top), or one
+        // larger than 1.2 x the largest box the track has had (a merge with a neighbour).
+        let none = |r: Region, vote| regrowth_region(&at, Human, peak, &[r], &[vote], 1.2);
+        assert_eq!(none(whole, Some(Vehicle)), None);
+        assert_eq!(none(whole, None), None);
+        assert_eq!(none(region(37, 157, 77, 225, 0), Some(Human)), None);
+        assert_eq!(none(region(37, 165, 77, 225, 400), Some(Human)), None);
+        assert_eq!(none(region(37, 157, 110, 225, 400), Some(Human)), None);
+        // Within the margin the halo's coming and going is allowed for.
+        assert_eq!(none(region(41, 163, 60, 225, 400), Some(Human)), Some(0));
+        // 0 disables.
+        assert_eq!(
+            regrowth_region(&at, Human, peak, &[whole], &[Some(Human)], 0.0),
+            None
         );
     }
 }

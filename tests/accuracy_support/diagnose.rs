@@ -3,11 +3,15 @@
 //! IoU 0.5), "gap" (no box overlaps it later), "small" and "large" (a box overlaps it at
 //! IoU under 0.5, smaller or larger than the truth), and the false boxes into those that
 //! overlap an object and those on nothing (ghosts, clutter); last, the misses of objects
-//! under half visible (at the image border or behind another). Matching is greedy per
-//! frame, so the split is approximate; the totals are `vigil::eval`'s.
+//! under half visible (at the image border or behind another). "In view" counts the misses
+//! before the first match of objects at least half visible, whatever the overlap: the
+//! delay of classification and promotion. Matching is greedy per frame, so the split is
+//! approximate; the totals are `vigil::eval`'s.
 //!
 //! `VIGIL_SEEDS` (default 101,102,103), `VIGIL_SCENES` (default all), `VIGIL_EARLY=1` (each
-//! object's first frame and first matched frame, first seed), `VIGIL_VERBOSE=1`
+//! object's first frame and first matched frame, first seed), `VIGIL_DELAY=1` (every
+//! object's first frame, first frame at least half visible and first matched frame, all
+//! seeds), `VIGIL_VERBOSE=1`
 //! (each miss of the first seed), `VIGIL_CLASSES=1` (matched predicted ids and classes per
 //! object) and `VIGIL_NOSHADOW=1` (render without contact shadows). `VIGIL_SET` sets any
 //! key of the core's config: `VIGIL_SET='tracking.alpha=0.3;
@@ -40,7 +44,7 @@ pub fn diagnose() {
         }
         let mut mota = 0.0;
         let mut idf1 = 0.0;
-        let mut agg = [0u64; 12];
+        let mut agg = [0u64; 13];
         for &seed in &seeds {
             let r = run(scene, seed);
             let s = r.counts.summary();
@@ -92,6 +96,9 @@ pub fn diagnose() {
                         agg[10] += 1;
                     }
                     let early = first_pred.get(&g.id).is_none_or(|&fp| *f < fp);
+                    if early && g.visibility >= 0.5 {
+                        agg[12] += 1;
+                    }
                     if best.0 == 0.0 {
                         if early {
                             agg[4] += 1; // never seen yet / never
@@ -133,6 +140,20 @@ pub fn diagnose() {
                     }
                 }
             }
+            if std::env::var("VIGIL_DELAY").is_ok() {
+                for (id, &f0) in &first_gt {
+                    let inview =
+                        r.gt.iter()
+                            .filter(|g| g.id == *id && g.flag != 0 && g.visibility >= 0.5)
+                            .map(|g| g.frame)
+                            .min();
+                    let f1 = first_pred.get(id).copied();
+                    let class = r.gt.iter().find(|g| g.id == *id).map_or(0, |g| g.class);
+                    println!(
+                        "delay {scene} {seed} gt{id} c{class} first {f0} inview {inview:?} matched {f1:?}"
+                    );
+                }
+            }
             if std::env::var("VIGIL_EARLY").is_ok() && seed == seeds[0] {
                 for (id, &f0) in &first_gt {
                     let f1 = first_pred.get(id).copied();
@@ -168,12 +189,13 @@ pub fn diagnose() {
             }
         }
         println!(
-            "{scene:22} MOTA {mota:6.3} IDF1 {idf1:.3} | GT {} FP {} FN {} IDSW {} | FN: unseen-early {} gap {} small {} large {} | FP: overlap {} none {} | boxes {} | FN vis<0.5 {}",
+            "{scene:22} MOTA {mota:6.3} IDF1 {idf1:.3} | GT {} FP {} FN {} IDSW {} | FN: unseen-early {} (in view {}) gap {} small {} large {} | FP: overlap {} none {} | boxes {} | FN vis<0.5 {}",
             agg[0],
             agg[1],
             agg[2],
             agg[3],
             agg[4],
+            agg[12],
             agg[5],
             agg[6],
             agg[7],

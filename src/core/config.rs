@@ -369,6 +369,11 @@ pub struct TrackingConfig {
     /// Frames over which the memory of that largest box halves, so a track that was once
     /// merged with a neighbour does not grow over it later.
     pub regrow_half_life: f32,
+    /// A track that matched where it was (no region) claims the region under its
+    /// template's centre (vigil mode): a target whose region merged with it (two walkers
+    /// crossing) then shares that region and keeps its own box instead of taking the
+    /// merged one.
+    pub coasting_claims: bool,
 }
 
 impl TrackingConfig {
@@ -400,6 +405,7 @@ impl Default for TrackingConfig {
             park_people: false,
             regrow_max: 1.2,
             regrow_half_life: 34.0,
+            coasting_claims: true,
         }
     }
 }

@@ -740,7 +740,16 @@ impl Core {
                 );
                 m.regrow = m.region.is_some();
             }
-            if let Some(r) = m.region {
+            // A track that matched where it was (R_n(0)) is still inside the region there,
+            // even when that region is another target's: two walkers crossing make one
+            // region, and the one that matched it must not take the pair's box as its own.
+            let at = t.template_box(&m);
+            let under = m.region.or_else(|| {
+                (vigil && tc.coasting_claims)
+                    .then(|| track::region_at(at.centre(), &self.regions))
+                    .flatten()
+            });
+            if let Some(r) = under {
                 self.claims[r] = self.claims[r].saturating_add(1);
             }
             self.tracks[i].pending = m;

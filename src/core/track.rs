@@ -40,7 +40,7 @@ impl FBox {
         }
     }
 
-    fn centre(&self) -> (f32, f32) {
+    pub fn centre(&self) -> (f32, f32) {
         (self.left + self.width / 2.0, self.top + self.height / 2.0)
     }
 
@@ -226,6 +226,13 @@ pub fn best_match(
     } else {
         r0
     }
+}
+
+/// The first region whose box holds the point `(x, y)`.
+pub fn region_at((x, y): (f32, f32), regions: &[Region]) -> Option<usize> {
+    regions
+        .iter()
+        .position(|r| x >= r.x0 as f32 && x < r.x1 as f32 && y >= r.y0 as f32 && y < r.y1 as f32)
 }
 
 /// Pixels a region's box may fall short of the template's matched box, a side, and still
@@ -694,6 +701,17 @@ mod tests {
             cy: (y0 + y1) as f32 / 2.0,
             support,
         }
+    }
+
+    #[test]
+    fn region_at_finds_the_region_holding_a_point() {
+        let rs = [region(10, 10, 20, 30, 5), region(40, 10, 60, 30, 5)];
+        assert_eq!(region_at((15.0, 20.0), &rs), Some(0));
+        assert_eq!(region_at((40.0, 10.0), &rs), Some(1));
+        // Boxes are half-open: x1 and y1 are outside.
+        assert_eq!(region_at((20.0, 20.0), &rs), None);
+        assert_eq!(region_at((50.0, 30.0), &rs), None);
+        assert_eq!(region_at((30.0, 20.0), &[]), None);
     }
 
     #[test]

@@ -95,17 +95,7 @@ mod tests {
     use super::*;
 
     fn region(x0: u32, y0: u32, x1: u32, y1: u32) -> Region {
-        Region {
-            x0,
-            y0,
-            x1,
-            y1,
-            area: (x1 - x0) * (y1 - y0),
-            perimeter: 2 * (x1 - x0 + y1 - y0),
-            cx: (x0 + x1) as f32 / 2.0,
-            cy: (y0 + y1) as f32 / 2.0,
-            support: 0,
-        }
+        Region::filled(x0, y0, x1, y1, 0)
     }
 
     #[test]

@@ -1310,17 +1310,7 @@ mod tests {
 
     fn region(x0: u32, y0: u32, x1: u32, y1: u32) -> Region {
         let area = (x1 - x0) * (y1 - y0);
-        Region {
-            x0,
-            y0,
-            x1,
-            y1,
-            area,
-            perimeter: 2 * (x1 - x0 + y1 - y0),
-            cx: (x0 + x1) as f32 / 2.0,
-            cy: (y0 + y1) as f32 / 2.0,
-            support: area / 2,
-        }
+        Region::filled(x0, y0, x1, y1, area / 2)
     }
 
     #[test]

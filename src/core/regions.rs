@@ -24,6 +24,24 @@ pub struct Region {
     pub support: u32,
 }
 
+#[cfg(test)]
+impl Region {
+    /// A filled rectangle `[x0, x1) x [y0, y1)` with `support` moving pixels (for tests).
+    pub(crate) fn filled(x0: u32, y0: u32, x1: u32, y1: u32, support: u32) -> Region {
+        Region {
+            x0,
+            y0,
+            x1,
+            y1,
+            area: (x1 - x0) * (y1 - y0),
+            perimeter: 2 * (x1 - x0 + y1 - y0),
+            cx: (x0 + x1) as f32 / 2.0,
+            cy: (y0 + y1) as f32 / 2.0,
+            support,
+        }
+    }
+}
+
 impl Region {
     pub fn width(&self) -> u32 {
         self.x1 - self.x0

@@ -727,8 +727,8 @@ impl Core {
             let t = &self.tracks[i];
             let planes = self.buf.planes(frame);
             let mut m = track::best_match(t, planes, &self.regions, &tc, vigil, &mut self.searcher);
+            let at = t.template_box(&m);
             if vigil && tc.regrow_max > 0.0 && m.region.is_none() && m.score >= tc.ncc_min {
-                let at = t.template_box(&m);
                 let (regions, votes) = (&self.regions, &self.votes);
                 m.region = track::regrowth_region(
                     &at,
@@ -743,7 +743,6 @@ impl Core {
             // A track that matched where it was (R_n(0)) is still inside the region there,
             // even when that region is another target's: two walkers crossing make one
             // region, and the one that matched it must not take the pair's box as its own.
-            let at = t.template_box(&m);
             let under = m.region.or_else(|| {
                 (vigil && tc.coasting_claims)
                     .then(|| track::region_at(at.centre(), &self.regions))

@@ -20,14 +20,14 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 
 /// Per scene, the MOTA and IDF1 floors the core must hold (mean over the held-out seeds)
 /// while it is below the bar: the measured value less 0.03, capped at the bar (an IDF1
-/// above the bar on a scene whose MOTA is below it is held to the bar; illumination-drift,
-/// over the bar on both, is held to the bar on both).
+/// above the bar on a scene whose MOTA is below it is held to the bar; illumination-drift
+/// and pedestrians-occlusion, over the bar on both, are held to the bar on both).
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.70, 0.83),
     ("car-crossing", 0.62, 0.75),
     ("mixed-traffic", 0.61, 0.66),
     ("car-stops", 0.70, 0.73),
-    ("pedestrians-occlusion", 0.82, 0.85),
+    ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.61, 0.71),
     ("group", 0.16, 0.39),
     ("illumination-drift", 0.85, 0.85),

@@ -366,8 +366,8 @@ pub struct TrackingConfig {
     /// at most this many times the largest box the track has had (vigil mode; 0
     /// disables): a walker split at the waist for a few frames grows back to whole.
     pub regrow_max: f32,
-    /// Frames over which the memory of that largest box halves, so a track that was once
-    /// merged with a neighbour does not grow over it later.
+    /// Frames with a good match over which the memory of that largest box halves, so a
+    /// track that was once merged with a neighbour does not grow over it later.
     pub regrow_half_life: f32,
     /// A track that matched where it was (no region) claims the region under its
     /// template's centre (vigil mode): a target whose region merged with it (two walkers
@@ -377,7 +377,8 @@ pub struct TrackingConfig {
 }
 
 impl TrackingConfig {
-    /// The per-frame fading factor of a track's largest box, from its half-life.
+    /// The fading factor of a track's largest box per frame with a good match, from its
+    /// half-life.
     pub fn regrow_keep(&self) -> f32 {
         0.5f32.powf(1.0 / self.regrow_half_life)
     }

@@ -128,8 +128,8 @@ pub struct Track {
     /// Columns of the last matched region that are its cast shadow, left and right: the
     /// reported box leaves them out.
     pub shadow: (u16, u16),
-    /// The largest box area the track has taken from a motion region, fading with
-    /// `tracking.regrow_half_life`: the size a target shrunk by a split region may grow
+    /// The largest box area the track has taken from a motion region, fading on every frame
+    /// with a good match (`tracking.regrow_half_life`): the size a target shrunk by a split region may grow
     /// back to (vigil mode).
     pub peak_area: f32,
 }

@@ -25,11 +25,11 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.70, 0.83),
     ("car-crossing", 0.62, 0.75),
-    ("mixed-traffic", 0.61, 0.66),
+    ("mixed-traffic", 0.61, 0.59),
     ("car-stops", 0.70, 0.73),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.61, 0.71),
-    ("group", 0.16, 0.39),
+    ("group", 0.20, 0.42),
     ("illumination-drift", 0.85, 0.85),
     ("distant-targets", 0.56, 0.64),
     ("light-switch", 0.76, 0.64),

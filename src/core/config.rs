@@ -170,6 +170,20 @@ pub struct RegionsConfig {
     pub split_tall: f32,
     /// ...regions fewer rows high stay whole.
     pub split_min_height: u32,
+    /// Split a region into people between the heads on its top (vigil mode; W4 finds
+    /// heads on the silhouette's outline): people walking one behind the other overlap, so
+    /// no column is free of them, but each head stands up from the region's top. A head is
+    /// a peak of the region's top whose prominence (its height above the lowest top
+    /// between it and the nearest peak as high, or the region's side) is at least this
+    /// share of the region's height; the cut is at the lowest top between two heads. Only
+    /// when every piece is classified a person and the region is not classified a vehicle
+    /// (0 disables).
+    pub head_prominence: f32,
+    /// ...two heads are at least this share of the region's height apart (columns); of
+    /// two nearer, the higher is the head.
+    pub head_min_gap: f32,
+    /// ...regions fewer rows high stay whole.
+    pub head_min_height: u32,
     /// Cut the static foreground from the sides of a moving region (vigil mode): columns
     /// at a side with no moving pixel, at least this many of them, that look more like the
     /// ground beyond them than like the moving piece. A walker in view when the background
@@ -199,6 +213,15 @@ impl RegionsConfig {
         }
     }
 
+    /// The split of regions into people one behind the other, as these keys set it.
+    pub fn head_split(&self) -> super::regions::HeadSplit {
+        super::regions::HeadSplit {
+            prominence: self.head_prominence,
+            min_gap: self.head_min_gap,
+            min_height: self.head_min_height,
+        }
+    }
+
     /// The cut of static sides from moving regions, as these keys set it.
     pub fn static_split(&self) -> super::regions::StaticSplit {
         super::regions::StaticSplit {
@@ -221,6 +244,9 @@ impl Default for RegionsConfig {
             split_dip: 0.35,
             split_tall: 0.5,
             split_min_height: 12,
+            head_prominence: 0.16,
+            head_min_gap: 0.15,
+            head_min_height: 24,
             static_min_width: 4,
             static_min_share: 0.25,
             static_margin: 1,
@@ -530,6 +556,16 @@ impl CoreConfig {
         check(unit(r.split_dip), "regions.split_dip", "must be 0 to 1");
         check(unit(r.split_tall), "regions.split_tall", "must be 0 to 1");
         check(
+            unit(r.head_prominence),
+            "regions.head_prominence",
+            "must be 0 to 1",
+        );
+        check(
+            unit(r.head_min_gap),
+            "regions.head_min_gap",
+            "must be 0 to 1",
+        );
+        check(
             unit(r.static_min_share),
             "regions.static_min_share",
             "must be 0 to 1",
@@ -699,6 +735,25 @@ mod tests {
         assert!(errs[0].starts_with("difference.k: "));
         assert!(errs[1].starts_with("regions.ignore[0]: "));
         assert!(errs[2].starts_with("tracking.alpha: "));
+    }
+
+    #[test]
+    fn head_split_keys_are_checked() {
+        let mut c = CoreConfig::default();
+        c.regions.head_prominence = 1.5;
+        c.regions.head_min_gap = -0.1;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 2, "{errs:?}");
+        assert!(errs[0].starts_with("regions.head_prominence: "));
+        assert!(errs[1].starts_with("regions.head_min_gap: "));
+        c.regions.head_prominence = 0.0;
+        c.regions.head_min_gap = 0.0;
+        assert!(c.validate().is_empty());
+        let rule = CoreConfig::default().regions.head_split();
+        assert_eq!(
+            (rule.prominence, rule.min_gap, rule.min_height),
+            (0.16, 0.15, 24)
+        );
     }
 
     #[test]

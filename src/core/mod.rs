@@ -642,23 +642,34 @@ impl Core {
     }
 
     /// Splits regions that hold several people side by side (vigil mode;
-    /// `regions.split_dip`): before static sides are cut (a walker beside its own ghost
-    /// is split at the dip between them) and before stacked regions are joined (pieces
-    /// share no columns, so they are never joined back; a piece may be joined to its own
-    /// legs).
+    /// `regions.split_dip`), then those that hold people one behind the other
+    /// (`regions.head_prominence`): before static sides are cut (a walker beside its own
+    /// ghost is split at the dip between them) and before stacked regions are joined
+    /// (pieces share no columns, so they are never joined back; a piece may be joined to
+    /// its own legs).
     fn split_groups(&mut self) {
         let rc = &self.config.regions;
-        if rc.split_dip <= 0.0 {
-            return;
-        }
-        let rule = rc.dip_split();
         let b = &self.buf;
         let frame_pixels = b.width * b.height;
         let model = &self.model;
-        self.labeller
-            .split_at_dips(&mut self.regions, Some(&b.moving), &rule, |r, pieces| {
-                splits_into_people(model, frame_pixels, r, pieces)
-            });
+        let people =
+            |r: &Region, pieces: &[Region]| splits_into_people(model, frame_pixels, r, pieces);
+        if rc.split_dip > 0.0 {
+            let rule = rc.dip_split();
+            self.labeller
+                .split_at_dips(&mut self.regions, Some(&b.moving), &rule, people);
+        }
+        // While the background is young, a walker in view when it was started or relearnt
+        // stands beside its own ghost, and the ghost has a head too.
+        if rc.head_prominence > 0.0 && b.background_frames >= rc.static_warmup {
+            let rule = rc.head_split();
+            // People one behind the other walk together: every piece moves.
+            let walking = |r: &Region, pieces: &[Region]| {
+                pieces.iter().all(Region::is_moving) && people(r, pieces)
+            };
+            self.labeller
+                .split_at_heads(&mut self.regions, Some(&b.moving), &rule, walking);
+        }
     }
 
     /// The columns each region's cast shadow adds to its box (vigil mode;

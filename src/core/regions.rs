@@ -198,6 +198,22 @@ pub struct Labeller {
     pieces: Vec<Region>,
     prev_row: Vec<(u32, u32)>,
     cur_row: Vec<(u32, u32)>,
+    /// Splitting scratch: the heads found on a region's top, (column, height) each.
+    heads: Vec<(usize, u32)>,
+}
+
+/// The lowest value of `cols` before the first for which `higher` holds (starting from
+/// `peak`), or 0 when there is none: the saddle between a peak of a profile and the next
+/// higher one on that side, or the ground beyond the profile's end.
+fn saddle<'a>(cols: impl Iterator<Item = &'a u32>, peak: u32, higher: impl Fn(u32) -> bool) -> u32 {
+    let mut low = peak;
+    for &h in cols {
+        if higher(h) {
+            return low;
+        }
+        low = low.min(h);
+    }
+    0
 }
 
 /// Grey levels by which a static side must look more like the ground outside it than like
@@ -229,6 +245,24 @@ pub struct DipSplit {
     /// Two bodies are split where the lowest column between them is at most this share of
     /// the lower of the two bodies' peak counts (0-1).
     pub dip: f32,
+    /// Regions fewer rows high are left whole.
+    pub min_height: u32,
+}
+
+/// The split of a motion region into people at their heads (W4 finds heads on the
+/// silhouette's outline): people walking one behind the other overlap, so no column is
+/// free of them, but each head stands up from the region's top. Per column, the height of
+/// the region's topmost pixel above its bottom row; a head is a peak of that profile whose
+/// prominence (its height above the lowest top between it and the nearest peak at least
+/// as high, or the region's side) is at least `prominence` x the region's height. The
+/// region is cut between neighbouring heads, at the lowest top between them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeadSplit {
+    /// A head's prominence is at least this share of the region's height (0-1).
+    pub prominence: f32,
+    /// Two heads are at least this share of the region's height apart, in columns; of two
+    /// nearer, the higher is the head.
+    pub min_gap: f32,
     /// Regions fewer rows high are left whole.
     pub min_height: u32,
 }
@@ -455,6 +489,69 @@ impl Labeller {
         }
     }
 
+    /// The cut columns of output region `o` (`r`) between the heads on its top by `rule`,
+    /// into `self.cuts` (empty when it has one head or none).
+    fn find_head_cuts(&mut self, o: u32, r: &Region, rule: &HeadSplit) {
+        self.cuts.clear();
+        self.heads.clear();
+        let (x0, w) = (r.x0 as usize, r.width() as usize);
+        let tops = &mut self.cols[..w];
+        tops.fill(u32::MAX);
+        for &i in self.index.of(o) {
+            let run = &self.runs[i as usize];
+            let (a, b) = (run.x0.max(r.x0) as usize, run.x1.min(r.x1) as usize);
+            if a < b {
+                for t in &mut tops[a - x0..b - x0] {
+                    *t = (*t).min(run.y);
+                }
+            }
+        }
+        // The profile: the height of each column's top above the region's bottom row.
+        for t in tops.iter_mut() {
+            *t = if *t == u32::MAX { 0 } else { r.y1 - *t };
+        }
+        let profile = &self.cols[..w];
+        let height = r.height() as f32;
+        let prominence = (rule.prominence * height).max(1.0);
+        let gap = (rule.min_gap * height) as usize;
+        let mut c = 0;
+        while c < w {
+            let (start, v) = (c, profile[c]);
+            while c < w && profile[c] == v {
+                c += 1;
+            }
+            let peak = (start == 0 || profile[start - 1] < v) && (c == w || profile[c] < v);
+            if v == 0 || !peak {
+                continue;
+            }
+            // The lowest top on each side before a peak at least as high (on the left) or
+            // higher (on the right: of two equal peaks, the right one is the lesser), or
+            // the ground past the region's side.
+            let left = saddle(profile[..start].iter().rev(), v, |h| h >= v);
+            let right = saddle(profile[c..].iter(), v, |h| h > v);
+            if (v - left.max(right)) as f32 >= prominence {
+                let centre = (start + c - 1) / 2;
+                match self.heads.last_mut() {
+                    Some(last) if centre - last.0 < gap => {
+                        if v > last.1 {
+                            *last = (centre, v);
+                        }
+                    }
+                    _ => self.heads.push((centre, v)),
+                }
+            }
+        }
+        for pair in self.heads.windows(2) {
+            let (a, b) = (pair[0].0, pair[1].0);
+            let between = &profile[a + 1..b];
+            let low = between.iter().copied().min().unwrap_or(0);
+            let first = between.iter().position(|&h| h == low).unwrap_or(0);
+            let last = between.iter().rposition(|&h| h == low).unwrap_or(0);
+            self.cuts
+                .push((x0 + a + 1 + (first + last).div_ceil(2)) as u32);
+        }
+    }
+
     /// The pieces of output region `o` between `self.cuts`, into `self.pieces`: each the
     /// region's pixels in its columns, with its own area, box, centroid, crack perimeter
     /// (as if it were a component of its own) and support.
@@ -522,15 +619,45 @@ impl Labeller {
         out: &mut Vec<Region>,
         support: Option<&[u8]>,
         rule: &DipSplit,
+        accept: impl FnMut(&Region, &[Region]) -> bool,
+    ) {
+        let find = |l: &mut Self, o: u32, r: &Region| l.find_cuts(o, r, rule);
+        self.split_by(out, support, rule.min_height, find, accept);
+    }
+
+    /// Splits the regions of the last [`Labeller::label`] (`out`, as it returned them or
+    /// as an earlier split left them) between the heads on their tops by `rule`, as
+    /// [`Labeller::split_at_dips`] does at dips.
+    pub fn split_at_heads(
+        &mut self,
+        out: &mut Vec<Region>,
+        support: Option<&[u8]>,
+        rule: &HeadSplit,
+        accept: impl FnMut(&Region, &[Region]) -> bool,
+    ) {
+        let find = |l: &mut Self, o: u32, r: &Region| l.find_head_cuts(o, r, rule);
+        self.split_by(out, support, rule.min_height, find, accept);
+    }
+
+    /// Splits each region of `out` at least `min_height` rows high at the cuts `find`
+    /// leaves in `self.cuts` (given the labelled region it comes from, and it), when
+    /// `accept(region, pieces)` agrees: its first piece takes its place and the others
+    /// are appended.
+    fn split_by(
+        &mut self,
+        out: &mut Vec<Region>,
+        support: Option<&[u8]>,
+        min_height: u32,
+        mut find: impl FnMut(&mut Self, u32, &Region),
         mut accept: impl FnMut(&Region, &[Region]) -> bool,
     ) {
         for o in 0..out.len().min(self.origin.len()) {
             let r = out[o];
-            if r.height() < rule.min_height || r.width() < 3 {
+            if r.height() < min_height || r.width() < 3 {
                 continue;
             }
             let from = self.origin[o];
-            self.find_cuts(from, &r, rule);
+            find(self, from, &r);
             if self.cuts.is_empty() {
                 continue;
             }
@@ -801,6 +928,121 @@ mod tests {
         min_width: 4,
         min_share: 0.25,
     };
+
+    /// The default rule of `regions.head_prominence`, `head_min_gap`, `head_min_height`.
+    const HEADS: HeadSplit = HeadSplit {
+        prominence: 0.16,
+        min_gap: 0.15,
+        min_height: 24,
+    };
+
+    fn fill(img: &mut [u8], w: usize, (x0, y0, x1, y1): (usize, usize, usize, usize)) {
+        for y in y0..y1 {
+            img[y * w + x0..y * w + x1].fill(1);
+        }
+    }
+
+    /// A near walker (rows 100-160) and, just behind it and to its right, a farther one
+    /// (rows 80-140) whose legs touch the near one's torso: one region, and every column
+    /// holds at least 22 rows of them, so there is no dip to cut at.
+    fn one_behind_the_other(w: usize) -> Vec<u8> {
+        let mut img = vec![0u8; w * 200];
+        fill(&mut img, w, (105, 100, 111, 116)); // near head
+        fill(&mut img, w, (102, 116, 114, 138)); // near torso
+        fill(&mut img, w, (100, 138, 106, 160)); // near legs
+        fill(&mut img, w, (108, 138, 114, 160));
+        fill(&mut img, w, (119, 80, 125, 94)); // far head
+        fill(&mut img, w, (116, 94, 128, 118)); // far torso
+        fill(&mut img, w, (114, 118, 120, 140)); // far legs
+        fill(&mut img, w, (124, 118, 130, 140));
+        img
+    }
+
+    #[test]
+    fn people_one_behind_the_other_are_split_between_their_heads() {
+        let w = 160;
+        let img = one_behind_the_other(w);
+        let mut l = Labeller::default();
+        let mut out = Vec::new();
+        l.label(&img, w, 25, Some(&img), &mut out);
+        assert_eq!(out.len(), 1);
+        let whole = out[0];
+        let dips = DipSplit {
+            tall: 0.5,
+            dip: 0.35,
+            min_height: 12,
+        };
+        l.split_at_dips(&mut out, Some(&img), &dips, |_, _| true);
+        assert_eq!(out, vec![whole], "no dip between them");
+        l.split_at_heads(&mut out, Some(&img), &HEADS, |_, _| true);
+        assert_eq!(out.len(), 2, "{out:?}");
+        let (near, far) = (out[0], out[1]);
+        // The lowest top between the heads: the far walker's left leg (columns 114-115,
+        // top row 118); the cut is in the middle of those columns.
+        assert_eq!((near.x0, near.y0, near.x1, near.y1), (100, 100, 115, 160));
+        assert_eq!((far.x0, far.y0, far.x1, far.y1), (115, 80, 130, 140));
+        assert_eq!(near.area + far.area, whole.area);
+        assert_eq!(far.support, far.area);
+        // A region too short for the rule, or a rule that wants more prominent heads,
+        // leaves it whole.
+        for rule in [
+            HeadSplit {
+                min_height: 81,
+                ..HEADS
+            },
+            HeadSplit {
+                prominence: 0.3,
+                ..HEADS
+            },
+        ] {
+            let mut out = vec![whole];
+            l.label(&img, w, 25, Some(&img), &mut out);
+            l.split_at_heads(&mut out, Some(&img), &rule, |_, _| true);
+            assert_eq!(out, vec![whole], "{rule:?}");
+        }
+    }
+
+    #[test]
+    fn one_walker_has_one_head() {
+        let w = 160;
+        let mut img = vec![0u8; w * 200];
+        fill(&mut img, w, (105, 100, 111, 110)); // head
+        fill(&mut img, w, (102, 110, 114, 132)); // torso
+        fill(&mut img, w, (114, 112, 117, 128)); // an arm swung forward
+        fill(&mut img, w, (100, 132, 106, 160)); // legs in a stride
+        fill(&mut img, w, (110, 132, 116, 160));
+        fill(&mut img, w, (96, 156, 122, 160)); // the contact shadow
+        let mut l = Labeller::default();
+        let mut out = Vec::new();
+        l.label(&img, w, 25, Some(&img), &mut out);
+        let whole = out.clone();
+        l.split_at_heads(&mut out, Some(&img), &HEADS, |_, _| true);
+        assert_eq!(out, whole);
+    }
+
+    /// Two heads nearer than `min_gap` x the region's height are one: the higher.
+    #[test]
+    fn heads_nearer_than_the_gap_are_one() {
+        let w = 160;
+        let img = one_behind_the_other(w);
+        let mut l = Labeller::default();
+        let mut out = Vec::new();
+        l.label(&img, w, 25, Some(&img), &mut out);
+        let whole = out.clone();
+        // The heads' centres are 14 columns apart; the region is 80 rows high.
+        let rule = HeadSplit {
+            min_gap: 0.19,
+            ..HEADS
+        };
+        l.split_at_heads(&mut out, Some(&img), &rule, |_, _| true);
+        assert_eq!(out, whole);
+        let rule = HeadSplit {
+            min_gap: 0.17,
+            ..HEADS
+        };
+        l.split_at_heads(&mut out, Some(&img), &rule, |_, _| true);
+        assert_eq!(out.len(), 2);
+    }
 
     #[test]
     fn static_side_is_cut_from_a_moving_region() {

@@ -663,9 +663,16 @@ impl Core {
         // stands beside its own ghost, and the ghost has a head too.
         if rc.head_prominence > 0.0 && b.background_frames >= rc.static_warmup {
             let rule = rc.head_split();
-            // People one behind the other walk together: every piece moves.
+            // People one behind the other walk together: every piece moves. A region a
+            // vehicle's track stands on is that vehicle, whatever its shape says (a car
+            // leaving at a side, cut by the border, is as tall as wide, its cabin a head).
+            let tracks = &self.tracks;
+            let vehicle = |r: &Region| {
+                let on = |t: &Track| t.class == TargetClass::Vehicle && t.contains(r.cx, r.cy, 0.0);
+                tracks.iter().any(on)
+            };
             let walking = |r: &Region, pieces: &[Region]| {
-                pieces.iter().all(Region::is_moving) && people(r, pieces)
+                !vehicle(r) && pieces.iter().all(Region::is_moving) && people(r, pieces)
             };
             self.labeller
                 .split_at_heads(&mut self.regions, Some(&b.moving), &rule, walking);

@@ -278,6 +278,10 @@ pub struct ClassifyConfig {
     /// only narrows a region, so one already this wide for its height is no person. Other
     /// cut regions do not vote (vigil mode only; 0 disables).
     pub entry_vehicle_aspect: f32,
+    /// ...and when it is at least this share of the image height tall: a walker's feet
+    /// and contact shadow, cut off from its upper body as it enters, are as wide and flat
+    /// as a car (12 rows at 240; vigil mode only).
+    pub entry_vehicle_min_height: f32,
     /// ...and a region cut by the left or right border votes person when its visible
     /// height over width is at least this and ID(x) calls it a person: a walker coming
     /// into view is a tall slice from the first columns, so its history starts while it
@@ -318,6 +322,7 @@ impl Default for ClassifyConfig {
             min_travel: 0.02,
             min_straightness: 0.4,
             entry_vehicle_aspect: 0.75,
+            entry_vehicle_min_height: 0.05,
             entry_person_aspect: 2.0,
             max_area_change: 2.0,
             clutter_level: 2.0,
@@ -655,6 +660,11 @@ impl CoreConfig {
             "classify.entry_vehicle_aspect",
             "must be 0 to 2 (height over width; 0 disables)",
         );
+        check(
+            unit(self.classify.entry_vehicle_min_height),
+            "classify.entry_vehicle_min_height",
+            "must be 0 to 1 (a share of the image height)",
+        );
         let a = self.classify.entry_person_aspect;
         check(
             a == 0.0 || (a.is_finite() && a >= 1.0),
@@ -735,6 +745,17 @@ mod tests {
         assert!(errs[0].starts_with("difference.k: "));
         assert!(errs[1].starts_with("regions.ignore[0]: "));
         assert!(errs[2].starts_with("tracking.alpha: "));
+    }
+
+    #[test]
+    fn entry_vehicle_min_height_is_a_share_of_the_image() {
+        let mut c = CoreConfig::default();
+        c.classify.entry_vehicle_min_height = 1.5;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(errs[0].starts_with("classify.entry_vehicle_min_height: "));
+        c.classify.entry_vehicle_min_height = 0.0;
+        assert!(c.validate().is_empty());
     }
 
     #[test]

@@ -604,14 +604,18 @@ impl Core {
         let frame_pixels = b.width * b.height;
         let (w, h) = (b.width as u32, b.height as u32);
         let cc = &self.config.classify;
-        let entry = (cc.entry_vehicle_aspect, cc.entry_person_aspect);
+        let entry = EntryVotes {
+            vehicle_aspect: cc.entry_vehicle_aspect,
+            vehicle_rows: (cc.entry_vehicle_min_height * h as f32).ceil() as u32,
+            person_aspect: cc.entry_person_aspect,
+        };
         for r in &self.regions {
             let f = Features::of_region(r, frame_pixels);
             let class = self.model.classify(&f);
             self.features.push(f);
             self.classes.push(class);
             let vote = if vigil {
-                border_vote(r, &f, class, (w, h), entry)
+                border_vote(r, &f, class, (w, h), &entry)
             } else {
                 Some(class)
             };
@@ -1042,6 +1046,14 @@ impl Core {
     }
 }
 
+/// The side-cut regions that vote (`classify.entry_*`): below this height over width and
+/// at least this many rows high a vehicle, at least this height over width a person.
+struct EntryVotes {
+    vehicle_aspect: f32,
+    vehicle_rows: u32,
+    person_aspect: f32,
+}
+
 /// The vote of a region's ID(x) in vigil mode. A region cut by the image border has the
 /// shape of neither class (a car half in view stands like a person) and does not vote,
 /// unless a side cut has left it too wide for a person (`classify.entry_vehicle_aspect`):
@@ -1049,22 +1061,28 @@ impl Core {
 /// side-cut region at least `classify.entry_person_aspect` times as tall as wide that
 /// ID(x) calls a person votes person: a walker entering is such a slice from its first
 /// columns (a car's first columns are as tall as the car but small, and ID(x) mostly
-/// calls them clutter; once wider the car votes vehicle).
+/// calls them clutter; once wider the car votes vehicle). A flat side-cut region under
+/// `classify.entry_vehicle_min_height` does not vote vehicle: a walker's feet and shadow,
+/// cut off from its upper body as it enters, are one.
 fn border_vote(
     r: &Region,
     f: &Features,
     class: TargetClass,
     (w, h): (u32, u32),
-    (vehicle_aspect, person_aspect): (f32, f32),
+    entry: &EntryVotes,
 ) -> Option<TargetClass> {
     let side_cut = r.x0 == 0 || r.x1 >= w;
     if !side_cut && r.y0 > 0 && r.y1 < h {
         Some(class)
-    } else if side_cut && f.aspect < vehicle_aspect && class != TargetClass::Other {
+    } else if side_cut
+        && f.aspect < entry.vehicle_aspect
+        && r.height() >= entry.vehicle_rows
+        && class != TargetClass::Other
+    {
         Some(TargetClass::Vehicle)
     } else if side_cut
-        && person_aspect > 0.0
-        && f.aspect >= person_aspect
+        && entry.person_aspect > 0.0
+        && f.aspect >= entry.person_aspect
         && class == TargetClass::Human
     {
         Some(TargetClass::Human)
@@ -1335,7 +1353,12 @@ mod tests {
         let size = (320, 240);
         let vote = |r: Region, class| {
             let f = Features::of_region(&r, 320 * 240);
-            border_vote(&r, &f, class, size, (0.75, 2.0))
+            let entry = EntryVotes {
+                vehicle_aspect: 0.75,
+                vehicle_rows: 12,
+                person_aspect: 2.0,
+            };
+            border_vote(&r, &f, class, size, &entry)
         };
         use TargetClass::{Human, Other, Vehicle};
         // Wholly in view: its own class.
@@ -1353,6 +1376,10 @@ mod tests {
         assert_eq!(vote(region(0, 100, 20, 130), Human), None);
         // Cut at the top: a tall slice proves nothing either.
         assert_eq!(vote(region(100, 0, 108, 30), Human), None);
+        // Wide but flat, under 12 rows (a walker's feet and shadow cut off from its upper
+        // body as it enters): no vote.
+        assert_eq!(vote(region(0, 210, 25, 218), Vehicle), None);
+        assert_eq!(vote(region(0, 206, 25, 218), Vehicle), Some(Vehicle));
         // Wide but clutter to ID(x) (a swaying branch at the border): no vote.
         assert_eq!(vote(region(0, 100, 40, 120), Other), None);
         // Cut at the top or bottom: the cut shortens it, so wide proves nothing.
@@ -1361,10 +1388,15 @@ mod tests {
         // 0 disables the rule.
         let r = region(0, 100, 40, 120);
         let f = Features::of_region(&r, 320 * 240);
-        assert_eq!(border_vote(&r, &f, Human, size, (0.0, 2.0)), None);
+        let off = |vehicle_aspect, person_aspect| EntryVotes {
+            vehicle_aspect,
+            vehicle_rows: 12,
+            person_aspect,
+        };
+        assert_eq!(border_vote(&r, &f, Human, size, &off(0.0, 2.0)), None);
         let r = region(0, 100, 8, 130);
         let f = Features::of_region(&r, 320 * 240);
-        assert_eq!(border_vote(&r, &f, Human, size, (0.75, 0.0)), None);
+        assert_eq!(border_vote(&r, &f, Human, size, &off(0.75, 0.0)), None);
     }
 
     #[test]

@@ -201,6 +201,10 @@ pub struct RegionsConfig {
     /// relearnt (a light switch): until then it is mostly the running mean of the first
     /// frames, a target in view then is smeared into it, and a side's look is no guide.
     pub static_warmup: u32,
+    /// ...and after a relearn (a light switch) this many: the tracks then already hold
+    /// the targets in view, and their boxes are kept out of what the background learns, so
+    /// what stands beside a moving target is soon its ghost (docs/core.md, rule 16).
+    pub static_warmup_relearn: u32,
 }
 
 impl RegionsConfig {
@@ -251,6 +255,7 @@ impl Default for RegionsConfig {
             static_min_share: 0.25,
             static_margin: 1,
             static_warmup: 12,
+            static_warmup_relearn: 6,
         }
     }
 }

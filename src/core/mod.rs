@@ -119,6 +119,8 @@ struct Buffers {
     background_ready: bool,
     /// Frames the background has learnt since it was (re)started.
     background_frames: u32,
+    /// The background was relearnt (after a light switch), not started.
+    relearnt: bool,
     /// Tracked targets' boxes, where the background must not learn: painted into
     /// `protect` while it learns.
     frozen_rects: Vec<(usize, usize, usize, usize)>,
@@ -474,6 +476,7 @@ impl Core {
             difference::init_background(dc, &mut b.background);
             b.background_ready = true;
             b.background_frames = 1;
+            b.relearnt = false;
         }
         if b.history == 0 {
             b.motion.fill(0);
@@ -504,6 +507,7 @@ impl Core {
             });
             difference::reset_background(dc, &mut b.background);
             b.background_frames = 1;
+            b.relearnt = true;
             b.motion.fill(0);
             return false;
         }
@@ -637,7 +641,12 @@ impl Core {
         let b = &self.buf;
         // While the background is still the running mean of its first frames, a target in
         // view then is smeared into it and the appearance test is not to be trusted.
-        if rc.static_min_width == 0 || b.background_frames < rc.static_warmup {
+        let warmup = if b.relearnt {
+            rc.static_warmup_relearn
+        } else {
+            rc.static_warmup
+        };
+        if rc.static_min_width == 0 || b.background_frames < warmup {
             return;
         }
         let (rule, min_area) = (rc.static_split(), rc.min_area);

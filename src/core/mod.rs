@@ -1329,6 +1329,7 @@ impl Default for Core {
 
 #[cfg(test)]
 mod tests {
+    use super::regions::fill;
     use super::*;
 
     /// Up to 640x480 every 4th and 8th row are sampled, as before; larger frames sample
@@ -1429,13 +1430,6 @@ mod tests {
         assert!((j.cy - cy).abs() < 1e-4);
         assert!(rs.iter().any(|r| r.x0 == 30));
         assert!(rs.iter().any(|r| r.y0 == 100));
-    }
-
-    /// Fills `x0..x1` x `y0..y1` of a `w`-wide image.
-    fn fill(img: &mut [u8], w: usize, (x0, y0, x1, y1): (usize, usize, usize, usize)) {
-        for y in y0..y1 {
-            img[y * w + x0..y * w + x1].fill(1);
-        }
     }
 
     /// The regions of `img` after splitting by the default rule and the classifier.

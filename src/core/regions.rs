@@ -42,6 +42,14 @@ impl Region {
     }
 }
 
+/// Sets `[x0, x1) x [y0, y1)` of a `w`-wide motion image (for tests).
+#[cfg(test)]
+pub(crate) fn fill(img: &mut [u8], w: usize, (x0, y0, x1, y1): (usize, usize, usize, usize)) {
+    for y in y0..y1 {
+        img[y * w + x0..y * w + x1].fill(1);
+    }
+}
+
 impl Region {
     pub fn width(&self) -> u32 {
         self.x1 - self.x0
@@ -202,20 +210,6 @@ pub struct Labeller {
     heads: Vec<(usize, u32)>,
 }
 
-/// The lowest value of `cols` before the first for which `higher` holds (starting from
-/// `peak`), or 0 when there is none: the saddle between a peak of a profile and the next
-/// higher one on that side, or the ground beyond the profile's end.
-fn saddle<'a>(cols: impl Iterator<Item = &'a u32>, peak: u32, higher: impl Fn(u32) -> bool) -> u32 {
-    let mut low = peak;
-    for &h in cols {
-        if higher(h) {
-            return low;
-        }
-        low = low.min(h);
-    }
-    0
-}
-
 /// Grey levels by which a static side must look more like the ground outside it than like
 /// the moving piece to be cut (sensor noise on the means of a few dozen pixels is well
 /// under this).
@@ -265,6 +259,20 @@ pub struct HeadSplit {
     pub min_gap: f32,
     /// Regions fewer rows high are left whole.
     pub min_height: u32,
+}
+
+/// The lowest value of `cols` before the first for which `higher` holds (starting from
+/// `peak`), or 0 when there is none: the saddle between a peak of a profile and the next
+/// higher one on that side, or the ground beyond the profile's end.
+fn saddle<'a>(cols: impl Iterator<Item = &'a u32>, peak: u32, higher: impl Fn(u32) -> bool) -> u32 {
+    let mut low = peak;
+    for &h in cols {
+        if higher(h) {
+            return low;
+        }
+        low = low.min(h);
+    }
+    0
 }
 
 fn find(parent: &mut [u32], mut i: u32) -> u32 {
@@ -936,12 +944,6 @@ mod tests {
         min_height: 24,
     };
 
-    fn fill(img: &mut [u8], w: usize, (x0, y0, x1, y1): (usize, usize, usize, usize)) {
-        for y in y0..y1 {
-            img[y * w + x0..y * w + x1].fill(1);
-        }
-    }
-
     /// A near walker (rows 100-160) and, just behind it and to its right, a farther one
     /// (rows 80-140) whose legs touch the near one's torso: one region, and every column
     /// holds at least 22 rows of them, so there is no dip to cut at.
@@ -995,7 +997,7 @@ mod tests {
                 ..HEADS
             },
         ] {
-            let mut out = vec![whole];
+            let mut out = Vec::new();
             l.label(&img, w, 25, Some(&img), &mut out);
             l.split_at_heads(&mut out, Some(&img), &rule, |_, _| true);
             assert_eq!(out, vec![whole], "{rule:?}");

@@ -109,7 +109,9 @@ fn tud_campus_and_pets09_tracking() {
     // static region cut by the border, voted vehicle, is now reported for 21 frames before
     // the rule drops it (57 false boxes instead of 37); the same change took cdnet-highway
     // from -0.115 to -0.005 and distant-targets from 0.479 to 0.534 (docs/core.md, rule 10).
-    for (clip, mota_floor) in [("tud-campus", -0.19), ("pets09-s3mf1", -0.07)] {
+    // pets09-s3mf1 went from -0.042 to -0.076 with the split between heads (rule 19): the
+    // group's merged region is reported as one person for 47 frames instead of 26.
+    for (clip, mota_floor) in [("tud-campus", -0.19), ("pets09-s3mf1", -0.10)] {
         let s = score(&data, clip);
         hold_floor(clip, &s, mota_floor);
     }

@@ -405,6 +405,13 @@ pub struct TrackingConfig {
     /// Frames with a good match over which the memory of that largest box halves, so a
     /// track that was once merged with a neighbour does not grow over it later.
     pub regrow_half_life: f32,
+    /// A track whose template matched where it was (no region) takes the box of the
+    /// largest moving region inside that match that votes its class and covers at least
+    /// this share of it (vigil mode; 0 disables): a track trained on a walker and the
+    /// walker's ghost shrinks to the walker once the two have parted.
+    pub shrink_min_share: f32,
+    /// ...once that has held for this many frames running (at least 1).
+    pub shrink_frames: u32,
     /// A track that matched where it was (no region) claims the region under its
     /// template's centre (vigil mode): a target whose region merged with it (two walkers
     /// crossing) then shares that region and keeps its own box instead of taking the
@@ -442,6 +449,8 @@ impl Default for TrackingConfig {
             park_people: false,
             regrow_max: 1.2,
             regrow_half_life: 34.0,
+            shrink_min_share: 0.4,
+            shrink_frames: 3,
             coasting_claims: true,
         }
     }
@@ -693,6 +702,16 @@ impl CoreConfig {
             "tracking.regrow_max",
             "must be at least 1 (a factor), or 0 to disable",
         );
+        check(
+            unit(t.shrink_min_share),
+            "tracking.shrink_min_share",
+            "must be 0 to 1 (a share of the track's box), 0 disables",
+        );
+        check(
+            t.shrink_frames >= 1,
+            "tracking.shrink_frames",
+            "must be at least 1 frame",
+        );
         let h = t.regrow_half_life;
         check(
             h.is_finite() && h > 0.0,
@@ -797,6 +816,23 @@ mod tests {
         // The largest box's memory halves in regrow_half_life frames.
         let keep = c.tracking.regrow_keep();
         assert!((keep.powf(34.0) - 0.5).abs() < 1e-4, "{keep}");
+    }
+
+    #[test]
+    fn shrink_share_is_a_share_of_the_box() {
+        let mut c = CoreConfig::default();
+        for bad in [-0.1, 1.5, f32::NAN] {
+            c.tracking.shrink_min_share = bad;
+            let errs = c.validate();
+            assert_eq!(errs.len(), 1, "{errs:?}");
+            assert!(errs[0].starts_with("tracking.shrink_min_share: "));
+        }
+        c.tracking.shrink_min_share = 0.0;
+        assert!(c.validate().is_empty());
+        c.tracking.shrink_frames = 0;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(errs[0].starts_with("tracking.shrink_frames: "));
     }
 }
 

@@ -771,6 +771,11 @@ impl Core {
                 );
                 m.regrow = m.region.is_some();
             }
+            if vigil && m.region.is_none() && m.score >= tc.ncc_min {
+                m.region = self.tracks[i].shrink_region(&at, &self.regions, &self.votes, &tc);
+            } else {
+                self.tracks[i].inner_frames = 0;
+            }
             // A track that matched where it was (R_n(0)) is still inside the region there,
             // even when that region is another target's: two walkers crossing make one
             // region, and the one that matched it must not take the pair's box as its own.

@@ -132,6 +132,9 @@ pub struct Track {
     /// with a good match (`tracking.regrow_half_life`): the size a target shrunk by a split region may grow
     /// back to (vigil mode).
     pub peak_area: f32,
+    /// Frames running on which the track matched where it was and a region of its class
+    /// stood inside the match ([`inner_region`]; vigil mode).
+    pub inner_frames: u32,
 }
 
 /// Pixels a reported box is shrunk by: at its left and right, top and bottom.
@@ -269,7 +272,87 @@ pub fn regrowth_region(
     })
 }
 
+/// Share of the matched box's height a region inside it must span to be shrunk to: a
+/// walker and its ghost lie side by side at the same height, while a walker split at the
+/// waist leaves a region of half the height, which rule 17 (regrowth) is for.
+const INNER_MIN_HEIGHT: f32 = 0.85;
+
+/// The motion region a track whose template matched R_n(0) (no region) should shrink to
+/// (vigil mode): the largest moving region that votes the track's class, lies inside the
+/// template's matched box `at` (within [`REGROW_MARGIN`]), covers at least `min_share` of
+/// it and spans [`INNER_MIN_HEIGHT`] of its height. A walker present when the background
+/// starts is first a region with its own ghost, and its track's template is trained on
+/// both; once the walker has moved off the ghost, the template centred on the walker's
+/// region no longer matches as well as at its old place, so the track went on without a
+/// region, kept the pair's box and lost its motion support while its walker's region
+/// stood inside that box. The caller shrinks a track at once when that region is alone in
+/// the match ([`alone_in`]), or else after it has held for a few frames running
+/// (`tracking.shrink_frames`).
+pub fn inner_region(
+    at: &FBox,
+    class: TargetClass,
+    regions: &[Region],
+    votes: &[Option<TargetClass>],
+    min_share: f32,
+) -> Option<usize> {
+    let m = REGROW_MARGIN;
+    let mut best: Option<(usize, f32)> = None;
+    for (i, (r, &vote)) in regions.iter().zip(votes).enumerate() {
+        let b = FBox::of_region(r);
+        let inside = b.left >= at.left - m
+            && b.top >= at.top - m
+            && b.left + b.width <= at.left + at.width + m
+            && b.top + b.height <= at.top + at.height + m;
+        let area = b.area();
+        if r.is_moving()
+            && vote == Some(class)
+            && inside
+            && area >= min_share * at.area()
+            && b.height >= INNER_MIN_HEIGHT * at.height
+            && best.is_none_or(|(_, a)| area > a)
+        {
+            best = Some((i, area));
+        }
+    }
+    best.map(|(i, _)| i)
+}
+
+/// Whether `i` is the only region whose centre lies in `at`.
+pub fn alone_in(at: &FBox, i: usize, regions: &[Region]) -> bool {
+    let (x1, y1) = (at.left + at.width, at.top + at.height);
+    let centred = |r: &Region| r.cx >= at.left && r.cx < x1 && r.cy >= at.top && r.cy < y1;
+    regions
+        .iter()
+        .enumerate()
+        .all(|(j, r)| j == i || !centred(r))
+}
+
 impl Track {
+    /// The region this track, whose template matched R_n(0) at `at` with a good score,
+    /// shrinks to (rule 20 of docs/core.md; `tracking.shrink_min_share` 0 disables): the
+    /// [`inner_region`], at once when it is [`alone_in`] the match, else once one has
+    /// stood inside for `tracking.shrink_frames` frames running. A uniform car is for a
+    /// frame its front and its still middle as two regions, and its front must not be
+    /// taken for the car.
+    pub fn shrink_region(
+        &mut self,
+        at: &FBox,
+        regions: &[Region],
+        votes: &[Option<TargetClass>],
+        tc: &TrackingConfig,
+    ) -> Option<usize> {
+        let inner = (tc.shrink_min_share > 0.0)
+            .then(|| inner_region(at, self.class, regions, votes, tc.shrink_min_share))
+            .flatten();
+        self.inner_frames = if inner.is_some() {
+            self.inner_frames + 1
+        } else {
+            0
+        };
+        let alone = inner.is_some_and(|r| alone_in(at, r, regions));
+        inner.filter(|_| alone || self.inner_frames >= tc.shrink_frames)
+    }
+
     /// The template's box at a match.
     pub fn template_box(&self, m: &Match) -> FBox {
         FBox {
@@ -339,6 +422,7 @@ impl Track {
             tracked: 0,
             shadow: (0, 0),
             peak_area: bbox.area(),
+            inner_frames: 0,
         };
         track.push_trajectory();
         track
@@ -742,6 +826,49 @@ mod tests {
         // 0 disables.
         assert_eq!(
             regrowth_region(&at, Human, peak, &[whole], &[Some(Human)], 0.0),
+            None
+        );
+    }
+
+    #[test]
+    fn a_track_trained_on_a_walker_and_its_ghost_shrinks_to_the_walker() {
+        use TargetClass::{Human, Vehicle};
+        // The template, trained on a walker and the ghost where the walker stood when the
+        // background started, 57 x 61, matched where it was; the walker's own region,
+        // 35 x 61, lies inside it and the ghost's has been learnt away.
+        let at = fbox(260.0, 139.0, 57.0, 61.0);
+        let walker = region(258, 139, 293, 200, 500);
+        assert_eq!(
+            inner_region(&at, Human, &[walker], &[Some(Human)], 0.4),
+            Some(0)
+        );
+        // Of two regions inside, the larger one; it is then not alone in the match, as
+        // it is beside a region centred outside.
+        let small = region(300, 150, 312, 200, 100);
+        let votes = [Some(Human), Some(Human)];
+        assert!(alone_in(&at, 0, &[walker]));
+        assert!(!alone_in(&at, 1, &[small, walker]));
+        assert!(alone_in(&at, 1, &[region(330, 150, 342, 200, 100), walker]));
+        assert_eq!(
+            inner_region(&at, Human, &[small, walker], &votes, 0.4),
+            Some(1)
+        );
+        let none = |r: Region, vote| inner_region(&at, Human, &[r], &[vote], 0.4);
+        // Not a region of another class or none, one without moving pixels, one reaching
+        // out of the match by more than 2 pixels, one under 0.4 of the match's area (the
+        // small one alone), or one under 0.85 of its height (a walker split at the waist:
+        // rule 17 grows that back).
+        assert_eq!(none(walker, Some(Vehicle)), None);
+        assert_eq!(none(walker, None), None);
+        assert_eq!(none(region(258, 139, 293, 200, 0), Some(Human)), None);
+        assert_eq!(none(region(250, 139, 293, 200, 500), Some(Human)), None);
+        assert_eq!(none(small, Some(Human)), None);
+        assert_eq!(none(region(258, 139, 300, 180, 500), Some(Human)), None);
+        // Within the margin the halo's coming and going is allowed for.
+        assert_eq!(none(region(258, 137, 293, 202, 500), Some(Human)), Some(0));
+        // A share of 1 takes no region smaller than the match.
+        assert_eq!(
+            inner_region(&at, Human, &[walker], &[Some(Human)], 1.0),
             None
         );
     }

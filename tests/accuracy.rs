@@ -29,7 +29,7 @@ const FLOORS: [(&str, f64, f64); 10] = [
     ("car-stops", 0.70, 0.73),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.61, 0.71),
-    ("group", 0.20, 0.42),
+    ("group", 0.28, 0.47),
     ("illumination-drift", 0.85, 0.85),
     ("distant-targets", 0.56, 0.64),
     ("light-switch", 0.76, 0.64),

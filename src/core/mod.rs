@@ -156,6 +156,9 @@ impl Buffers {
     }
 }
 
+/// Tracks whose templates are allocated before the first frame is processed.
+const TRACK_POOL: usize = 32;
+
 /// The vision core's state for one camera.
 pub struct Core {
     config: CoreConfig,
@@ -418,6 +421,16 @@ impl Core {
         b.background.clear();
         b.background.resize(n, 0);
         self.rebuild_mask();
+        // Tracks come and go (paper mode makes many short ones): their templates are
+        // taken from a pool made here, so a new track does not allocate while no more than
+        // `TRACK_POOL` live at once.
+        let side = self.config.tracking.template_max_side;
+        self.tracks.reserve(TRACK_POOL);
+        self.spare_templates.reserve(TRACK_POOL);
+        while self.tracks.len() + self.spare_templates.len() < TRACK_POOL {
+            self.spare_templates
+                .push(template::Template::with_capacity(side));
+        }
     }
 
     /// Takes the frame in: paper mode copies it (it keeps raw frames to difference), vigil

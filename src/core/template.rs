@@ -66,6 +66,17 @@ impl Crop {
 }
 
 impl Template {
+    /// An empty template whose buffers hold any training at `max_side` without growing:
+    /// [`Template::train`] samples at most `max_side` x `max_side` values.
+    pub fn with_capacity(max_side: u32) -> Self {
+        let n = (max_side.max(1) as usize).pow(2);
+        Template {
+            values: Vec::with_capacity(n),
+            weights: Vec::with_capacity(n),
+            ..Template::default()
+        }
+    }
+
     #[allow(clippy::too_many_arguments)]
     /// Trains the template on the `width x height` box at `(left, top)`: values from the
     /// image, weights from the motion image (1 where set), trailing strip cropped.

@@ -110,14 +110,16 @@ fn replay_and_score(clip: &str, frames: u64, reports: bool) {
 
 #[test]
 fn tud_campus_replays_every_frame_and_scores() {
-    replay_and_score("tud-campus", 71, true);
+    // vigil mode reports no target on this clip yet (docs/results.md says why; its one
+    // false target went with t_class 5): only the run and the scoring are checked.
+    replay_and_score("tud-campus", 71, false);
 }
 
 #[test]
 fn pets09_replays_every_frame_and_scores() {
-    // vigil mode reports no target on this clip yet (docs/results.md says why): only the
-    // run and the scoring are checked.
-    replay_and_score("pets09-s3mf1", 107, false);
+    // vigil mode reports the walking group here, as one box too large to pair
+    // (docs/results.md): the rows written are checked too.
+    replay_and_score("pets09-s3mf1", 107, true);
 }
 
 /// F-measure of `mode`'s motion image on cdnet-highway frames 470-1000.

@@ -322,7 +322,7 @@ impl ClassifyConfig {
 impl Default for ClassifyConfig {
     fn default() -> Self {
         ClassifyConfig {
-            t_class: 6,
+            t_class: 5,
             gate: 0.08,
             min_travel: 0.02,
             min_straightness: 0.4,
@@ -485,7 +485,10 @@ impl CoreConfig {
                 threshold_floor: 8.0,
                 ..DifferenceConfig::default()
             },
+            // t_class 6: vigil mode's 5 was tuned with its own rules; paper mode keeps the
+            // value its side-by-side rows were measured with.
             classify: ClassifyConfig {
+                t_class: 6,
                 min_travel: 0.0,
                 ..ClassifyConfig::default()
             },

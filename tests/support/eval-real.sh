@@ -16,7 +16,8 @@ data=${VIGIL_DATA:-$root/../shared/data}
 work=$root/target/real
 seeds=${SYNTH_SEEDS:-301 302 303}
 mkdir -p "$work"
-printf '[core]\nmode = "paper"\n' >"$work/paper.toml"
+# Paper mode as `CoreConfig::paper()` sets it: t_class 6 (vigil mode's default is 5).
+printf '[core]\nmode = "paper"\n[core.classify]\nt_class = 6\n' >"$work/paper.toml"
 printf '[core]\nmode = "vigil"\n' >"$work/vigil.toml"
 log() { echo "eval-real: $*" >&2; }
 

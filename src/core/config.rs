@@ -296,6 +296,10 @@ pub struct ClassifyConfig {
     /// from one frame to the next is another object now (two merged, or one split off):
     /// its class histogram, age and travel start again (vigil mode only; 0 disables).
     pub max_area_change: f32,
+    /// A potential target whose region's centroid moves further in a frame than this many
+    /// times the larger side of its boxes (then and now) is another object: its history
+    /// starts again (vigil mode only; 0 disables).
+    pub max_jump: f32,
     /// The clutter map (vigil mode): a potential target classified where at least this
     /// many transient regions (potential targets dropped after a frame or a few, §3.1) were
     /// dropped lately becomes a tentative track, announced only once it has gone
@@ -322,7 +326,7 @@ impl ClassifyConfig {
 impl Default for ClassifyConfig {
     fn default() -> Self {
         ClassifyConfig {
-            t_class: 5,
+            t_class: 4,
             gate: 0.08,
             min_travel: 0.02,
             min_straightness: 0.4,
@@ -330,6 +334,7 @@ impl Default for ClassifyConfig {
             entry_vehicle_min_height: 0.05,
             entry_person_aspect: 2.0,
             max_area_change: 2.0,
+            max_jump: 0.5,
             clutter_level: 2.0,
             clutter_half_life: 34.0,
             clutter_warmup: 15,
@@ -485,7 +490,7 @@ impl CoreConfig {
                 threshold_floor: 8.0,
                 ..DifferenceConfig::default()
             },
-            // t_class 6: vigil mode's 5 was tuned with its own rules; paper mode keeps the
+            // t_class 6: vigil mode's 4 was tuned with its own rules; paper mode keeps the
             // value its side-by-side rows were measured with.
             classify: ClassifyConfig {
                 t_class: 6,
@@ -694,6 +699,12 @@ impl CoreConfig {
             "classify.max_area_change",
             "must be above 1 (a factor), or 0 to disable",
         );
+        let j = self.classify.max_jump;
+        check(
+            j.is_finite() && j >= 0.0,
+            "classify.max_jump",
+            "must be 0 or more (a factor of the box's larger side; 0 disables)",
+        );
         check(
             unit(t.min_reach),
             "tracking.min_reach",
@@ -832,6 +843,11 @@ mod tests {
         }
         c.tracking.shrink_min_share = 0.0;
         assert!(c.validate().is_empty());
+        c.classify.max_jump = -1.0;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(errs[0].starts_with("classify.max_jump: "));
+        c.classify.max_jump = 0.0;
         c.tracking.shrink_frames = 0;
         let errs = c.validate();
         assert_eq!(errs.len(), 1, "{errs:?}");

@@ -51,6 +51,8 @@ pub struct Potential {
     pub velocity: (f32, f32),
     /// Columns the region's cast shadow adds on its left and right (vigil mode).
     pub shadow: (u16, u16),
+    /// Frames on which its region had moving pixels (three-frame support).
+    pub moving_frames: u32,
 }
 
 impl Potential {
@@ -72,7 +74,15 @@ impl Potential {
             path: 0.0,
             velocity: (0.0, 0.0),
             shadow: (0, 0),
+            moving_frames: u32::from(region.is_moving()),
         }
+    }
+
+    /// Its region moved on at least half the frames it was seen on: the pieces of a ghost
+    /// left where a walker stood persist, and now and then take a moving pixel from the
+    /// walker beside them.
+    pub fn mostly_moving(&self) -> bool {
+        2 * self.moving_frames >= self.age
     }
 
     /// Distance from where it was first seen over the length of the path it took there
@@ -91,16 +101,26 @@ impl Potential {
     /// now (two merged, or one split off), and its history starts again from this region:
     /// otherwise a person standing still is promoted, and given the merged box, the moment
     /// a passing car's region swallows it (its centroid jumps, so it seems to travel).
+    /// Likewise when its centroid moved further than `max_jump` times the larger side of
+    /// the two boxes (0 disables): a target moves less than half its size in a frame, while
+    /// the flickering fragments of a crown are matched from one leaf to the next and so
+    /// seem to travel.
     pub fn extend(
         &mut self,
         region: Region,
         features: Features,
         class: Option<TargetClass>,
         max_area_change: f32,
+        max_jump: f32,
         seq: u64,
     ) {
         let ratio = region.area.max(1) as f32 / self.region.area.max(1) as f32;
-        if max_area_change > 0.0 && (ratio > max_area_change || ratio * max_area_change < 1.0) {
+        let merged =
+            max_area_change > 0.0 && (ratio > max_area_change || ratio * max_area_change < 1.0);
+        let side = |r: &Region| r.width().max(r.height()) as f32;
+        let jump = (region.cx - self.region.cx).hypot(region.cy - self.region.cy);
+        let jumped = max_jump > 0.0 && jump > max_jump * side(&region).max(side(&self.region));
+        if merged || jumped {
             *self = Potential::new(region, features, class, seq);
             return;
         }
@@ -112,6 +132,7 @@ impl Potential {
             self.hist[class_slot(c)] += 1;
         }
         self.age += 1;
+        self.moving_frames += u32::from(region.is_moving());
         let d = ((region.cx - self.start.0).powi(2) + (region.cy - self.start.1).powi(2)).sqrt();
         self.travel = self.travel.max(d);
     }
@@ -192,18 +213,33 @@ mod tests {
         let f = Features::default();
         let human = Some(TargetClass::Human);
         let mut p = Potential::new(region(0, 10), f, human, 1);
-        p.extend(region(1, 11), f, human, 2.0, 2);
+        p.extend(region(1, 11), f, human, 2.0, 0.0, 2);
         assert_eq!((p.age, p.hist, p.first_seq), (2, [2, 0, 0], 1));
         assert!(p.travel > 0.9);
         // A passing car swallows the region: 10 wide to 30, three times the area.
-        p.extend(region(1, 31), f, Some(TargetClass::Vehicle), 2.0, 3);
+        p.extend(region(1, 31), f, Some(TargetClass::Vehicle), 2.0, 0.0, 3);
         assert_eq!((p.age, p.hist, p.first_seq), (1, [0, 1, 0], 3));
         assert_eq!((p.travel, p.path), (0.0, 0.0));
         // Twice the area is still the same object; 0 disables the rule.
         let mut q = Potential::new(region(0, 10), f, human, 1);
-        q.extend(region(0, 20), f, human, 2.0, 2);
-        q.extend(region(0, 60), f, human, 0.0, 3);
+        q.extend(region(0, 20), f, human, 2.0, 0.0, 2);
+        q.extend(region(0, 60), f, human, 0.0, 0.0, 3);
         assert_eq!((q.age, q.first_seq), (3, 1));
+    }
+
+    #[test]
+    fn a_jump_starts_the_history_again() {
+        let f = Features::default();
+        let human = Some(TargetClass::Human);
+        // Regions 10 x 20 (larger side 20): 9 pixels on is a walk, 11 a jump.
+        let mut p = Potential::new(region(0, 10), f, human, 1);
+        p.extend(region(9, 19), f, human, 2.0, 0.5, 2);
+        assert_eq!((p.age, p.first_seq), (2, 1));
+        p.extend(region(20, 30), f, human, 2.0, 0.5, 3);
+        assert_eq!((p.age, p.first_seq, p.travel), (1, 3, 0.0));
+        // 0 disables.
+        p.extend(region(40, 50), f, human, 2.0, 0.0, 4);
+        assert_eq!((p.age, p.first_seq), (2, 3));
     }
 
     #[test]

@@ -886,6 +886,7 @@ impl Core {
         let t_class = cc.t_class;
         let min_straightness = cc.min_straightness;
         let max_area_change = if vigil { cc.max_area_change } else { 0.0 };
+        let max_jump = if vigil { cc.max_jump } else { 0.0 };
         if vigil {
             self.clutter.decay(cc.clutter_keep());
         }
@@ -901,6 +902,7 @@ impl Core {
                     self.features[j],
                     self.votes[j],
                     max_area_change,
+                    max_jump,
                     seq,
                 );
                 p.shadow = self.shadows[j];
@@ -934,8 +936,9 @@ impl Core {
             let votes: u32 = p.hist.iter().sum();
             let ready = p.age >= t_class && votes >= t_class.div_ceil(2);
             // A ghost split off a target (or a stopped object nobody tracks) persists but
-            // does not move: in vigil mode the region must be moving when promoted.
-            let moving = !vigil || p.region.is_moving();
+            // does not move: in vigil mode the region must be moving when promoted, and
+            // must have moved on most of its frames.
+            let moving = !vigil || (p.region.is_moving() && p.mostly_moving());
             // Foliage sways: it travels, but back and forth.
             let straight = !vigil || p.straightness() >= min_straightness;
             let moving = moving && straight;

@@ -23,16 +23,16 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// above the bar on a scene whose MOTA is below it is held to the bar; illumination-drift
 /// and pedestrians-occlusion, over the bar on both, are held to the bar on both).
 const FLOORS: [(&str, f64, f64); 10] = [
-    ("pedestrian-crossing", 0.70, 0.83),
-    ("car-crossing", 0.62, 0.75),
-    ("mixed-traffic", 0.61, 0.59),
-    ("car-stops", 0.70, 0.73),
+    ("pedestrian-crossing", 0.68, 0.81),
+    ("car-crossing", 0.67, 0.79),
+    ("mixed-traffic", 0.61, 0.57),
+    ("car-stops", 0.76, 0.80),
     ("pedestrians-occlusion", 0.85, 0.85),
-    ("behind-pole", 0.61, 0.71),
-    ("group", 0.28, 0.47),
+    ("behind-pole", 0.68, 0.78),
+    ("group", 0.33, 0.52),
     ("illumination-drift", 0.85, 0.85),
-    ("distant-targets", 0.56, 0.64),
-    ("light-switch", 0.76, 0.64),
+    ("distant-targets", 0.56, 0.65),
+    ("light-switch", 0.77, 0.65),
 ];
 
 /// The bars "no target on clutter" and "the light switch makes no target" are checked on

@@ -422,6 +422,13 @@ pub struct TrackingConfig {
     /// crossing) then shares that region and keeps its own box instead of taking the
     /// merged one.
     pub coasting_claims: bool,
+    /// A track that matched a region whose box is at least its template's size, with the
+    /// template's best place off the box's centre by more than this share of the
+    /// template's side, is trained again on the region's box (vigil mode; 0 disables):
+    /// a template that learnt the pole a walker passed behind stays on the pole while the
+    /// box follows the walker, and a search from the pole climbs it once the walker's
+    /// region is too hidden to match.
+    pub reanchor_offset: f32,
 }
 
 impl TrackingConfig {
@@ -457,6 +464,7 @@ impl Default for TrackingConfig {
             shrink_min_share: 0.4,
             shrink_frames: 3,
             coasting_claims: true,
+            reanchor_offset: 0.15,
         }
     }
 }
@@ -726,6 +734,11 @@ impl CoreConfig {
             "tracking.shrink_frames",
             "must be at least 1 frame",
         );
+        check(
+            unit(t.reanchor_offset),
+            "tracking.reanchor_offset",
+            "must be 0 to 1 (a share of the template's side), 0 disables",
+        );
         let h = t.regrow_half_life;
         check(
             h.is_finite() && h > 0.0,
@@ -852,6 +865,11 @@ mod tests {
         let errs = c.validate();
         assert_eq!(errs.len(), 1, "{errs:?}");
         assert!(errs[0].starts_with("tracking.shrink_frames: "));
+        c.tracking.shrink_frames = 3;
+        c.tracking.reanchor_offset = 1.5;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(errs[0].starts_with("tracking.reanchor_offset: "));
     }
 }
 

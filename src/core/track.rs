@@ -231,6 +231,18 @@ pub fn best_match(
     }
 }
 
+/// True when a template of size `tpl` whose best place is centred at `at` sits off the
+/// region box `b` it matched by more than `offset` times its side (0 disables), and `b` is
+/// at least the template's size (`tracking.reanchor_offset`): the template has learnt
+/// something beside the target, a pole it passed behind. A smaller box is part of the
+/// target (a walker split at the waist), and the template is expected off its centre.
+pub fn off_box(at: (f32, f32), tpl: (f32, f32), b: &FBox, offset: f32) -> bool {
+    let (cx, cy) = b.centre();
+    offset > 0.0
+        && b.area() >= tpl.0 * tpl.1
+        && ((at.0 - cx).abs() > offset * tpl.0 || (at.1 - cy).abs() > offset * tpl.1)
+}
+
 /// The first region whose box holds the point `(x, y)`.
 pub fn region_at((x, y): (f32, f32), regions: &[Region]) -> Option<usize> {
     regions
@@ -492,7 +504,9 @@ impl Track {
             let (tw, th) = (self.template.width as f32, self.template.height as f32);
             let resized =
                 (self.bbox.width - tw).abs() > 0.2 * tw || (self.bbox.height - th).abs() > 0.2 * th;
-            if vigil && region_box.is_some() && resized {
+            let at = centre_of(&self.template, m.left, m.top);
+            let displaced = off_box(at, (tw, th), &self.bbox, tc.reanchor_offset);
+            if vigil && region_box.is_some() && (resized || displaced) {
                 self.tpl_left = self.bbox.left as i32;
                 self.tpl_top = self.bbox.top as i32;
                 self.template.train(
@@ -785,6 +799,23 @@ mod tests {
         assert_eq!(region_at((20.0, 20.0), &rs), None);
         assert_eq!(region_at((50.0, 30.0), &rs), None);
         assert_eq!(region_at((30.0, 20.0), &[]), None);
+    }
+
+    #[test]
+    fn a_template_off_its_region_box_is_trained_again() {
+        // A walker's region box, 12 x 24 centred at (107, 84); the template is 12 x 24.
+        let b = fbox(101.0, 72.0, 12.0, 24.0);
+        let tpl = (12.0, 24.0);
+        // On the box, or within 0.15 of its side (1.8 px across, 3.6 px down): kept.
+        assert!(!off_box((107.0, 84.0), tpl, &b, 0.15));
+        assert!(!off_box((108.5, 87.0), tpl, &b, 0.15));
+        // Its best place 5 px to the side and 4 up, on the pole: trained again.
+        assert!(off_box((112.0, 80.0), tpl, &b, 0.15));
+        assert!(off_box((107.0, 80.0), tpl, &b, 0.15));
+        // Not on a box smaller than the template (part of the target), nor when disabled.
+        let half = fbox(101.0, 84.0, 12.0, 12.0);
+        assert!(!off_box((112.0, 80.0), tpl, &half, 0.15));
+        assert!(!off_box((112.0, 80.0), tpl, &b, 0.0));
     }
 
     #[test]

@@ -20,18 +20,19 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 
 /// Per scene, the MOTA and IDF1 floors the core must hold (mean over the held-out seeds)
 /// while it is below the bar: the measured value less 0.03, capped at the bar (an IDF1
-/// above the bar on a scene whose MOTA is below it is held to the bar; illumination-drift
-/// and pedestrians-occlusion, over the bar on both, are held to the bar on both).
+/// above the bar on a scene whose MOTA is below it is held to the bar; pedestrian-crossing,
+/// car-stops, pedestrians-occlusion and illumination-drift, over the bar on both, are held
+/// to the bar on both).
 const FLOORS: [(&str, f64, f64); 10] = [
-    ("pedestrian-crossing", 0.68, 0.81),
-    ("car-crossing", 0.67, 0.79),
-    ("mixed-traffic", 0.61, 0.57),
-    ("car-stops", 0.76, 0.80),
+    ("pedestrian-crossing", 0.85, 0.85),
+    ("car-crossing", 0.65, 0.78),
+    ("mixed-traffic", 0.64, 0.61),
+    ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
-    ("behind-pole", 0.68, 0.78),
-    ("group", 0.33, 0.52),
+    ("behind-pole", 0.77, 0.85),
+    ("group", 0.34, 0.52),
     ("illumination-drift", 0.85, 0.85),
-    ("distant-targets", 0.56, 0.65),
+    ("distant-targets", 0.57, 0.64),
     ("light-switch", 0.77, 0.65),
 ];
 

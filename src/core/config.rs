@@ -355,7 +355,8 @@ pub struct TrackingConfig {
     /// Search window around each candidate position, in template samples (+-).
     pub search_radius: u32,
     /// Candidate motion regions are those whose centroid lies within this many box
-    /// diagonals of the target's predicted centre.
+    /// diagonals of the target's predicted centre (plus its speed and 2 px): a whole
+    /// diagonal reached a walker passing the other way, whose region then won.
     pub candidate_gate: f32,
     /// A target without a good match for this many frames is lost.
     pub lost_after: u32,
@@ -429,6 +430,11 @@ pub struct TrackingConfig {
     /// box follows the walker, and a search from the pole climbs it once the walker's
     /// region is too hidden to match.
     pub reanchor_offset: f32,
+    /// A track whose template matched where it was (no region) takes the box of a moving
+    /// region of its class that overlaps the matched box at this IoU or more, is within
+    /// 1.5 times its area and is the only region centred in it (vigil mode; 0 disables):
+    /// a template that slid a few pixels off its walker follows the walker again.
+    pub slide_min_iou: f32,
 }
 
 impl TrackingConfig {
@@ -445,7 +451,7 @@ impl Default for TrackingConfig {
             alpha: 0.25,
             ncc_min: 0.5,
             search_radius: 2,
-            candidate_gate: 1.0,
+            candidate_gate: 0.7,
             lost_after: 8,
             motion_support_frames: 20,
             max_still_frames: 150,
@@ -465,6 +471,7 @@ impl Default for TrackingConfig {
             shrink_frames: 3,
             coasting_claims: true,
             reanchor_offset: 0.15,
+            slide_min_iou: 0.5,
         }
     }
 }
@@ -505,8 +512,11 @@ impl CoreConfig {
                 min_travel: 0.0,
                 ..ClassifyConfig::default()
             },
+            // candidate_gate 1.0: vigil mode's 0.7 was tuned with rule 22; paper mode keeps
+            // the gate its rows were measured with.
             tracking: TrackingConfig {
                 motion_support_frames: 0,
+                candidate_gate: 1.0,
                 ..TrackingConfig::default()
             },
             ..CoreConfig::default()
@@ -735,6 +745,11 @@ impl CoreConfig {
             "must be at least 1 frame",
         );
         check(
+            unit(t.slide_min_iou),
+            "tracking.slide_min_iou",
+            "must be 0 to 1 (an IoU), 0 disables",
+        );
+        check(
             unit(t.reanchor_offset),
             "tracking.reanchor_offset",
             "must be 0 to 1 (a share of the template's side), 0 disables",
@@ -870,6 +885,11 @@ mod tests {
         let errs = c.validate();
         assert_eq!(errs.len(), 1, "{errs:?}");
         assert!(errs[0].starts_with("tracking.reanchor_offset: "));
+        c.tracking.reanchor_offset = 0.15;
+        c.tracking.slide_min_iou = -0.5;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(errs[0].starts_with("tracking.slide_min_iou: "));
     }
 }
 

@@ -789,6 +789,18 @@ impl Core {
             } else {
                 self.tracks[i].inner_frames = 0;
             }
+            if vigil && tc.slide_min_iou > 0.0 && m.region.is_none() && m.score >= tc.ncc_min {
+                let (class, regions, votes) = (self.tracks[i].class, &self.regions, &self.votes);
+                // Not a region centred in another track's box: after two walkers cross,
+                // each template may overlap the other's region.
+                let theirs = |r: usize| {
+                    let (x, y) = (regions[r].cx, regions[r].cy);
+                    let mut others = self.tracks.iter().enumerate().filter(|&(k, _)| k != i);
+                    others.any(|(_, o)| o.contains(x, y, 0.0))
+                };
+                m.region = track::slid_region(&at, class, regions, votes, tc.slide_min_iou)
+                    .filter(|&r| !theirs(r));
+            }
             // A track that matched where it was (R_n(0)) is still inside the region there,
             // even when that region is another target's: two walkers crossing make one
             // region, and the one that matched it must not take the pair's box as its own.

@@ -329,6 +329,38 @@ pub fn inner_region(
     best.map(|(i, _)| i)
 }
 
+/// How much larger or smaller than the matched box a region may be and still be taken for
+/// the target the template slid off ([`slid_region`]): a walker's box changes by less in
+/// a frame, a merge with a neighbour by more.
+const SLIDE_MAX_RATIO: f32 = 1.5;
+
+/// The motion region a track whose template matched R_n(0) (no region) and slid off its
+/// target should take the box of (vigil mode; rule 22 of docs/core.md): a moving region
+/// that votes the track's class, overlaps the template's matched box `at` at IoU
+/// `min_iou` or more, is within [`SLIDE_MAX_RATIO`] of its area either way, and is the
+/// only region centred in it. A template that learnt a strip of background above a
+/// walker coming down the image matches there better than on the walker's region, where
+/// the search is centred; R_n(0) won, the track kept its box a few pixels off the walker
+/// while the walker's region stood under it, and the box climbed off the walker.
+pub fn slid_region(
+    at: &FBox,
+    class: TargetClass,
+    regions: &[Region],
+    votes: &[Option<TargetClass>],
+    min_iou: f32,
+) -> Option<usize> {
+    let i = regions.iter().zip(votes).position(|(r, &vote)| {
+        let b = FBox::of_region(r);
+        let ratio = b.area() / at.area().max(1.0);
+        r.is_moving()
+            && vote == Some(class)
+            && ratio * SLIDE_MAX_RATIO >= 1.0
+            && ratio <= SLIDE_MAX_RATIO
+            && b.iou(at) >= min_iou
+    })?;
+    alone_in(at, i, regions).then_some(i)
+}
+
 /// Whether `i` is the only region whose centre lies in `at`.
 pub fn alone_in(at: &FBox, i: usize, regions: &[Region]) -> bool {
     let (x1, y1) = (at.left + at.width, at.top + at.height);
@@ -799,6 +831,42 @@ mod tests {
         assert_eq!(region_at((20.0, 20.0), &rs), None);
         assert_eq!(region_at((50.0, 30.0), &rs), None);
         assert_eq!(region_at((30.0, 20.0), &[]), None);
+    }
+
+    #[test]
+    fn a_track_whose_template_slid_off_its_walker_takes_the_walker_region() {
+        use TargetClass::{Human, Vehicle};
+        // The template matched R_n(0) at 25 x 42, 6 px above the walker's region, 24 x 44
+        // (pedestrian-crossing seed 201): IoU 0.70.
+        let at = fbox(169.0, 104.0, 25.0, 42.0);
+        let walker = region(168, 110, 192, 154, 300);
+        assert_eq!(
+            slid_region(&at, Human, &[walker], &[Some(Human)], 0.5),
+            Some(0)
+        );
+        let none =
+            |rs: &[Region], votes: &[Option<TargetClass>]| slid_region(&at, Human, rs, votes, 0.5);
+        // Not one of another class or none, one without moving pixels, one overlapping
+        // under 0.5, one over 1.5 times the box (a merge) or under 1/1.5 of it.
+        assert_eq!(none(&[walker], &[Some(Vehicle)]), None);
+        assert_eq!(none(&[walker], &[None]), None);
+        assert_eq!(none(&[region(168, 110, 192, 154, 0)], &[Some(Human)]), None);
+        assert_eq!(
+            none(&[region(168, 130, 192, 174, 300)], &[Some(Human)]),
+            None
+        );
+        assert_eq!(
+            none(&[region(160, 104, 200, 154, 300)], &[Some(Human)]),
+            None
+        );
+        assert_eq!(
+            none(&[region(172, 110, 190, 146, 300)], &[Some(Human)]),
+            None
+        );
+        // Not when another region is centred in the match too (two walkers crossing).
+        let other = region(185, 104, 195, 130, 100);
+        let votes = [Some(Human), Some(Human)];
+        assert_eq!(none(&[walker, other], &votes), None);
     }
 
     #[test]

@@ -795,8 +795,8 @@ impl Core {
                 // each template may overlap the other's region.
                 let theirs = |r: usize| {
                     let (x, y) = (regions[r].cx, regions[r].cy);
-                    let mut others = self.tracks.iter().enumerate().filter(|&(k, _)| k != i);
-                    others.any(|(_, o)| o.contains(x, y, 0.0))
+                    let mut tracks = self.tracks.iter().enumerate();
+                    tracks.any(|(k, o)| k != i && o.contains(x, y, 0.0))
                 };
                 m.region = track::slid_region(&at, class, regions, votes, tc.slide_min_iou)
                     .filter(|&r| !theirs(r));

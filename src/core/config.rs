@@ -918,9 +918,29 @@ pub fn unknown_keys(
     }
 }
 
+/// Writes every key of `top` over `base`, table into table: what `top` leaves out keeps
+/// `base`'s value. (A `base` that is not a table is replaced whole.)
+fn overlay(base: &mut toml::Value, top: &toml::Value) {
+    match (base.as_table_mut(), top.as_table()) {
+        (Some(b), Some(t)) => {
+            for (k, v) in t {
+                match b.get_mut(k) {
+                    Some(sub) => overlay(sub, v),
+                    None => {
+                        b.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+        _ => *base = top.clone(),
+    }
+}
+
 impl CoreConfig {
     /// Reads the `[core]` table: every unknown key (named by its path, e.g.
     /// `core.tracking.alfa`), every type error and every invalid value, all at once.
+    /// Keys the table leaves out take the defaults of its mode: `mode = "paper"` alone
+    /// is [`CoreConfig::paper`], not vigil mode's tuning with the paper's differencing.
     pub fn from_toml_value(value: &toml::Value) -> Result<Self, Vec<String>> {
         let reference =
             toml::Value::try_from(CoreConfig::default()).unwrap_or(toml::Value::Boolean(false));
@@ -929,8 +949,14 @@ impl CoreConfig {
         if !errs.is_empty() {
             return Err(errs);
         }
-        let config: CoreConfig = value
-            .clone()
+        let paper = value.get("mode").and_then(toml::Value::as_str) == Some("paper");
+        let mut merged = if paper {
+            toml::Value::try_from(CoreConfig::paper()).unwrap_or(toml::Value::Boolean(false))
+        } else {
+            reference
+        };
+        overlay(&mut merged, value);
+        let config: CoreConfig = merged
             .try_into()
             .map_err(|e: toml::de::Error| vec![format!("core: {}", e.message())])?;
         let bad: Vec<String> = config
@@ -968,5 +994,32 @@ mod load_tests {
         assert!(errs[0].contains("fast"), "{errs:?}");
         let v: toml::Value = toml::from_str("mode = \"paper\"\n").unwrap();
         assert_eq!(CoreConfig::from_toml_value(&v).unwrap().mode, Mode::Paper);
+    }
+
+    #[test]
+    fn left_out_keys_take_their_modes_defaults() {
+        let v: toml::Value = toml::from_str("mode = \"paper\"\n").unwrap();
+        assert_eq!(
+            CoreConfig::from_toml_value(&v).unwrap(),
+            CoreConfig::paper()
+        );
+        let v: toml::Value = toml::from_str("mode = \"paper\"\n[classify]\nt_class = 9\n").unwrap();
+        let c = CoreConfig::from_toml_value(&v).unwrap();
+        assert_eq!(c.classify.t_class, 9);
+        // The keys around the one given keep paper mode's values.
+        assert_eq!(c.tracking, CoreConfig::paper().tracking);
+        assert_eq!(c.difference, CoreConfig::paper().difference);
+        for text in ["", "mode = \"vigil\"\n"] {
+            let v: toml::Value = toml::from_str(text).unwrap();
+            assert_eq!(
+                CoreConfig::from_toml_value(&v).unwrap(),
+                CoreConfig::default()
+            );
+        }
+        // Paper mode's own values fail validation the same as anyone else's.
+        let v: toml::Value = toml::from_str("mode = \"paper\"\n[tracking]\nalpha = 2.0\n").unwrap();
+        let errs = CoreConfig::from_toml_value(&v).unwrap_err();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(errs[0].starts_with("core.tracking.alpha"), "{errs:?}");
     }
 }

@@ -16,9 +16,8 @@ data=${VIGIL_DATA:-$root/../shared/data}
 work=$root/target/real
 seeds=${SYNTH_SEEDS:-301 302 303}
 mkdir -p "$work"
-# Paper mode as `CoreConfig::paper()` sets it: t_class 6 and candidate_gate 1.0 (vigil mode's
-# defaults are 4 and 0.7).
-printf '[core]\nmode = "paper"\n[core.classify]\nt_class = 6\n[core.tracking]\ncandidate_gate = 1.0\n' >"$work/paper.toml"
+# A config that names only the mode gets that mode's defaults (`CoreConfig::paper()`).
+printf '[core]\nmode = "paper"\n' >"$work/paper.toml"
 printf '[core]\nmode = "vigil"\n' >"$work/vigil.toml"
 log() { echo "eval-real: $*" >&2; }
 

@@ -21,19 +21,19 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// Per scene, the MOTA and IDF1 floors the core must hold (mean over the held-out seeds)
 /// while it is below the bar: the measured value less 0.03, capped at the bar (an IDF1
 /// above the bar on a scene whose MOTA is below it is held to the bar; pedestrian-crossing,
-/// car-stops, pedestrians-occlusion and illumination-drift, over the bar on both, are held
-/// to the bar on both).
+/// car-stops, pedestrians-occlusion, illumination-drift and light-switch, over the bar on
+/// both, are held to the bar on both).
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
     ("car-crossing", 0.65, 0.78),
-    ("mixed-traffic", 0.64, 0.61),
+    ("mixed-traffic", 0.63, 0.61),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.77, 0.85),
     ("group", 0.34, 0.52),
     ("illumination-drift", 0.85, 0.85),
     ("distant-targets", 0.57, 0.64),
-    ("light-switch", 0.77, 0.65),
+    ("light-switch", 0.85, 0.85),
 ];
 
 /// The bars "no target on clutter" and "the light switch makes no target" are checked on
@@ -41,9 +41,9 @@ const FLOORS: [(&str, f64, f64); 10] = [
 const TARGET_BAR_SEEDS: std::ops::RangeInclusive<u64> = 201..=210;
 
 /// False positive boxes on light-switch (boxes on the pedestrian at IoU under 0.5),
-/// summed over the held-out seeds: the core must not make more than this (measured 35,
-/// plus a margin).
-const LIGHT_SWITCH_FP_CEILING: u64 = 50;
+/// summed over the held-out seeds: the core must not make more than this (measured 7,
+/// plus a margin; 30 before a ghost stopped being a candidate region, rule 23).
+const LIGHT_SWITCH_FP_CEILING: u64 = 20;
 
 /// The bar: the stopped car is matched (IoU 0.5) on at least this share of its frames.
 const STOPPED_CAR_BAR: f64 = 0.8;

@@ -435,6 +435,11 @@ pub struct TrackingConfig {
     /// 1.5 times its area and is the only region centred in it (vigil mode; 0 disables):
     /// a template that slid a few pixels off its walker follows the walker again.
     pub slide_min_iou: f32,
+    /// A candidate motion region of which less than this share of the most-moving
+    /// candidate's share of pixels is moving is no candidate (vigil mode; 0 disables):
+    /// the ghost a light switch leaves where a walker stood looks like the walker's
+    /// template, but only the walker moves.
+    pub ghost_share: f32,
 }
 
 impl TrackingConfig {
@@ -472,6 +477,7 @@ impl Default for TrackingConfig {
             coasting_claims: true,
             reanchor_offset: 0.15,
             slide_min_iou: 0.5,
+            ghost_share: 0.33,
         }
     }
 }
@@ -750,6 +756,11 @@ impl CoreConfig {
             "must be 0 to 1 (an IoU), 0 disables",
         );
         check(
+            unit(t.ghost_share),
+            "tracking.ghost_share",
+            "must be 0 to 1",
+        );
+        check(
             unit(t.reanchor_offset),
             "tracking.reanchor_offset",
             "must be 0 to 1 (a share of the template's side), 0 disables",
@@ -890,6 +901,11 @@ mod tests {
         let errs = c.validate();
         assert_eq!(errs.len(), 1, "{errs:?}");
         assert!(errs[0].starts_with("tracking.slide_min_iou: "));
+        c.tracking.slide_min_iou = 0.5;
+        c.tracking.ghost_share = 1.5;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(errs[0].starts_with("tracking.ghost_share: "));
     }
 }
 

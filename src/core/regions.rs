@@ -65,6 +65,12 @@ impl Region {
         self.support >= (self.area / 50).max(3)
     }
 
+    /// The share of the region's pixels moving by three-frame differencing (vigil mode;
+    /// 0 in paper mode, which has no support image).
+    pub fn moving_share(&self) -> f32 {
+        self.support as f32 / self.area.max(1) as f32
+    }
+
     /// Perimeter^2 / area (§3.2).
     pub fn dispersedness(&self) -> f32 {
         (self.perimeter as f32).powi(2) / self.area.max(1) as f32

@@ -178,8 +178,14 @@ pub fn best_match(
         score: f32::NEG_INFINITY,
         ..Match::default()
     };
+    let near = |r: &Region| (r.cx - px).powi(2) + (r.cy - py).powi(2) <= gate * gate;
+    let least = if vigil {
+        least_moving_share(regions, near, tc.ghost_share)
+    } else {
+        0.0
+    };
     for (i, r) in regions.iter().enumerate() {
-        if (r.cx - px).powi(2) + (r.cy - py).powi(2) > gate * gate {
+        if !near(r) || r.moving_share() < least {
             continue;
         }
         let rc = FBox::of_region(r).centre();
@@ -229,6 +235,26 @@ pub fn best_match(
     } else {
         r0
     }
+}
+
+/// The least moving share ([`Region::moving_share`]) a candidate region needs (rule 23 of
+/// docs/core.md; `tracking.ghost_share`, 0 disables): `ghost_share` times the highest
+/// share among the candidates `near` selects. After a light switch the background is
+/// learnt again with a walker in it, and the ghost left where the walker stood looks like
+/// the walker's template (the template learnt it while the two were one region); the
+/// ghost hardly moves, the walker beside it does. A candidate alone keeps its chance: a
+/// target that stops is still matched.
+pub fn least_moving_share(
+    regions: &[Region],
+    near: impl Fn(&Region) -> bool,
+    ghost_share: f32,
+) -> f32 {
+    let most = regions
+        .iter()
+        .filter(|r| near(r))
+        .map(Region::moving_share)
+        .fold(0.0, f32::max);
+    ghost_share * most
 }
 
 /// True when a template of size `tpl` whose best place is centred at `at` sits off the
@@ -820,6 +846,22 @@ mod tests {
 
     fn region(x0: u32, y0: u32, x1: u32, y1: u32, support: u32) -> Region {
         Region::filled(x0, y0, x1, y1, support)
+    }
+
+    #[test]
+    fn a_ghost_beside_a_moving_walker_is_no_candidate() {
+        // The ghost: 10 % of it moving; the walker beside it: 60 %.
+        let ghost = Region::filled(134, 75, 146, 102, 32);
+        let walker = Region::filled(146, 76, 157, 102, 172);
+        let regions = [ghost, walker];
+        let least = least_moving_share(&regions, |_| true, 0.33);
+        assert!(ghost.moving_share() < least, "{least}");
+        assert!(walker.moving_share() >= least, "{least}");
+        // Alone, the ghost (or a target that stopped) is still a candidate.
+        let least = least_moving_share(&regions, |r| r.x0 == 134, 0.33);
+        assert!(ghost.moving_share() >= least, "{least}");
+        // Off, every region is.
+        assert_eq!(least_moving_share(&regions, |_| true, 0.0), 0.0);
     }
 
     #[test]

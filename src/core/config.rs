@@ -958,19 +958,18 @@ impl CoreConfig {
     /// Keys the table leaves out take the defaults of its mode: `mode = "paper"` alone
     /// is [`CoreConfig::paper`], not vigil mode's tuning with the paper's differencing.
     pub fn from_toml_value(value: &toml::Value) -> Result<Self, Vec<String>> {
-        let reference =
-            toml::Value::try_from(CoreConfig::default()).unwrap_or(toml::Value::Boolean(false));
+        // Both modes' defaults have every key, so the one that fills in the left-out keys
+        // also names the unknown ones.
+        let defaults = match value.get("mode").and_then(toml::Value::as_str) {
+            Some("paper") => CoreConfig::paper(),
+            _ => CoreConfig::default(),
+        };
+        let mut merged = toml::Value::try_from(defaults).unwrap_or(toml::Value::Boolean(false));
         let mut errs = Vec::new();
-        unknown_keys(value, &reference, "core", &mut errs);
+        unknown_keys(value, &merged, "core", &mut errs);
         if !errs.is_empty() {
             return Err(errs);
         }
-        let paper = value.get("mode").and_then(toml::Value::as_str) == Some("paper");
-        let mut merged = if paper {
-            toml::Value::try_from(CoreConfig::paper()).unwrap_or(toml::Value::Boolean(false))
-        } else {
-            reference
-        };
         overlay(&mut merged, value);
         let config: CoreConfig = merged
             .try_into()

@@ -440,6 +440,14 @@ pub struct TrackingConfig {
     /// the ghost a light switch leaves where a walker stood looks like the walker's
     /// template, but only the walker moves.
     pub ghost_share: f32,
+    /// A human track's template is also searched inside each candidate region larger
+    /// than it, where the velocity predicts it (vigil mode): a track born on a piece of a
+    /// walker (its torso) follows the walker's whole region.
+    pub part_search: bool,
+    /// A human track whose template matched inside a moving region that votes person,
+    /// holds the match, has no other track in it and is 2.5 to this many times the track's
+    /// box takes the region's box (vigil mode; 0 disables): the piece grows to the walker.
+    pub part_growth: f32,
 }
 
 impl TrackingConfig {
@@ -478,6 +486,8 @@ impl Default for TrackingConfig {
             reanchor_offset: 0.15,
             slide_min_iou: 0.5,
             ghost_share: 0.33,
+            part_search: true,
+            part_growth: 6.0,
         }
     }
 }
@@ -761,6 +771,11 @@ impl CoreConfig {
             "must be 0 to 1",
         );
         check(
+            t.part_growth == 0.0 || (2.5..=100.0).contains(&t.part_growth),
+            "tracking.part_growth",
+            "must be 0 (off) or 2.5 to 100 (times the track's box)",
+        );
+        check(
             unit(t.reanchor_offset),
             "tracking.reanchor_offset",
             "must be 0 to 1 (a share of the template's side), 0 disables",
@@ -906,6 +921,13 @@ mod tests {
         let errs = c.validate();
         assert_eq!(errs.len(), 1, "{errs:?}");
         assert!(errs[0].starts_with("tracking.ghost_share: "));
+        c.tracking.ghost_share = 0.33;
+        c.tracking.part_growth = 2.0;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(errs[0].starts_with("tracking.part_growth: "));
+        c.tracking.part_growth = 0.0;
+        assert!(c.validate().is_empty());
     }
 }
 

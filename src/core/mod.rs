@@ -772,6 +772,13 @@ impl Core {
             let planes = self.buf.planes(frame);
             let mut m = track::best_match(t, planes, &self.regions, &tc, vigil, &mut self.searcher);
             let at = t.template_box(&m);
+            if let (true, Some(r)) = (vigil && tc.part_growth > 0.0, m.region) {
+                let reg = &self.regions[r];
+                let vote = self.votes[r];
+                let theirs = |(k, o): (usize, &Track)| k != i && reg.holds_point(o.bbox.centre());
+                m.regrow = track::grows_to_whole(&at, &t.bbox, t.class, reg, vote, tc.part_growth)
+                    && !self.tracks.iter().enumerate().any(theirs);
+            }
             if vigil && tc.regrow_max > 0.0 && m.region.is_none() && m.score >= tc.ncc_min {
                 let (regions, votes) = (&self.regions, &self.votes);
                 m.region = track::regrowth_region(

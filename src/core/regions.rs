@@ -59,6 +59,11 @@ impl Region {
         self.y1 - self.y0
     }
 
+    /// True when the point `(x, y)` lies in the region's box.
+    pub fn holds_point(&self, (x, y): (f32, f32)) -> bool {
+        x >= self.x0 as f32 && x < self.x1 as f32 && y >= self.y0 as f32 && y < self.y1 as f32
+    }
+
     /// True when enough of the region is moving by three-frame differencing (vigil mode):
     /// a target, not a ghost or a stopped object.
     pub fn is_moving(&self) -> bool {

@@ -17,8 +17,13 @@ pub struct Match {
     /// The motion region matched, or `None` for R_n(0) (the previous position).
     pub region: Option<usize>,
     /// The region was not matched but found around the template's match by
-    /// [`regrowth_region`]: the track takes its box whatever its size.
+    /// [`regrowth_region`], or [`grows_to_whole`] holds: the track takes its box whatever
+    /// its size.
     pub regrow: bool,
+    /// The template matched inside the region by the part search (rule 24), away from
+    /// its centre: the track takes the region's box only when the region votes its class
+    /// or [`grows_to_whole`] holds.
+    pub inside: bool,
 }
 
 /// A box in floating-point pixels.
@@ -38,6 +43,13 @@ impl FBox {
             width: r.width() as f32,
             height: r.height() as f32,
         }
+    }
+
+    /// True when at least [`INSIDE_SHARE`] of this box lies in `o`.
+    pub fn inside(&self, o: &FBox) -> bool {
+        let w = (self.left + self.width).min(o.left + o.width) - self.left.max(o.left);
+        let h = (self.top + self.height).min(o.top + o.height) - self.top.max(o.top);
+        w > 0.0 && h > 0.0 && w * h >= INSIDE_SHARE * self.area()
     }
 
     pub fn centre(&self) -> (f32, f32) {
@@ -179,6 +191,11 @@ pub fn best_match(
         ..Match::default()
     };
     let near = |r: &Region| (r.cx - px).powi(2) + (r.cy - py).powi(2) <= gate * gate;
+    let from = (
+        t.tpl_left + vx.round() as i32,
+        t.tpl_top + vy.round() as i32,
+    );
+    let part_search = vigil && tc.part_search && t.class == TargetClass::Human;
     let least = if vigil {
         least_moving_share(regions, near, tc.ghost_share)
     } else {
@@ -191,7 +208,19 @@ pub fn best_match(
         let rc = FBox::of_region(r).centre();
         let left = (rc.0 - tpl.width as f32 / 2.0).round() as i32;
         let top = (rc.1 - tpl.height as f32 / 2.0).round() as i32;
-        let (s, l, tp) = search.search(left, top, tc.search_radius);
+        let (mut s, mut l, mut tp) = search.search(left, top, tc.search_radius);
+        let mut inside = false;
+        // Rule 24: a template of part of a walker is searched where that part is too.
+        if part_search {
+            let start = part_search_start(r, (tpl.width, tpl.height), from);
+            if start != (left, top) {
+                let b = search.search(start.0, start.1, tc.search_radius);
+                if b.0 > s {
+                    (s, l, tp) = b;
+                    inside = true;
+                }
+            }
+        }
         if s > best_region.score {
             best_region = Match {
                 score: s,
@@ -199,6 +228,7 @@ pub fn best_match(
                 top: tp,
                 region: Some(i),
                 regrow: false,
+                inside,
             };
         }
     }
@@ -209,6 +239,7 @@ pub fn best_match(
         top: t0,
         region: None,
         regrow: false,
+        inside: false,
     };
     if vigil && speed > 0.5 {
         let (s, l, tp) = search.search(
@@ -223,6 +254,7 @@ pub fn best_match(
                 top: tp,
                 region: None,
                 regrow: false,
+                inside: false,
             };
         }
     }
@@ -235,6 +267,30 @@ pub fn best_match(
     } else {
         r0
     }
+}
+
+/// Where a second search of candidate region `r` for a template of `size` starts (rule 24
+/// of docs/core.md; `tracking.part_search`): along each side the region is longer than
+/// the template, the place inside it nearest `from` (where the velocity predicts the
+/// template); along the others, centred. A walker in view when the background is first
+/// learnt stands in its own ghost, and a track may be born on a piece of it (its torso);
+/// once the walker is whole, the search centred on the walker's region never reaches the
+/// torso, R_n(0) wins, the track stays behind on background and, its box inside the
+/// walker's region, claims the region, so the walker is neither tracked nor a potential
+/// target.
+fn part_search_start(r: &Region, size: (u32, u32), from: (i32, i32)) -> (i32, i32) {
+    let c = FBox::of_region(r).centre();
+    let along = |lo: u32, hi: u32, side: u32, centre: f32, at: i32| {
+        if hi - lo > side {
+            at.clamp(lo as i32, (hi - side) as i32)
+        } else {
+            (centre - side as f32 / 2.0).round() as i32
+        }
+    };
+    (
+        along(r.x0, r.x1, size.0, c.0, from.0),
+        along(r.y0, r.y1, size.1, c.1, from.1),
+    )
 }
 
 /// The least moving share ([`Region::moving_share`]) a candidate region needs (rule 23 of
@@ -270,11 +326,15 @@ pub fn off_box(at: (f32, f32), tpl: (f32, f32), b: &FBox, offset: f32) -> bool {
 }
 
 /// The first region whose box holds the point `(x, y)`.
-pub fn region_at((x, y): (f32, f32), regions: &[Region]) -> Option<usize> {
-    regions
-        .iter()
-        .position(|r| x >= r.x0 as f32 && x < r.x1 as f32 && y >= r.y0 as f32 && y < r.y1 as f32)
+pub fn region_at(at: (f32, f32), regions: &[Region]) -> Option<usize> {
+    regions.iter().position(|r| r.holds_point(at))
 }
+
+/// How much smaller or larger than the track's box a matched region's box may be and
+/// still be taken as the target's box (vigil mode): a target changes less in a frame, a
+/// merge or a split more. Rules 17 and 25 let a track grow past it.
+const REGION_MIN_RATIO: f32 = 0.4;
+const REGION_MAX_RATIO: f32 = 2.5;
 
 /// Pixels a region's box may fall short of the template's matched box, a side, and still
 /// count as holding it (the halo of the smoothing comes and goes).
@@ -297,17 +357,46 @@ pub fn regrowth_region(
     votes: &[Option<TargetClass>],
     max_growth: f32,
 ) -> Option<usize> {
-    let m = REGROW_MARGIN;
     regions.iter().zip(votes).position(|(r, &vote)| {
         let b = FBox::of_region(r);
-        r.is_moving()
-            && vote == Some(class)
-            && b.area() <= max_growth * peak_area
-            && b.left <= at.left + m
-            && b.top <= at.top + m
-            && b.left + b.width >= at.left + at.width - m
-            && b.top + b.height >= at.top + at.height - m
+        r.is_moving() && vote == Some(class) && b.area() <= max_growth * peak_area && holds(&b, at)
     })
+}
+
+/// Whether box `b` holds box `at`, within [`REGROW_MARGIN`] a side.
+fn holds(b: &FBox, at: &FBox) -> bool {
+    let m = REGROW_MARGIN;
+    b.left <= at.left + m
+        && b.top <= at.top + m
+        && b.left + b.width >= at.left + at.width - m
+        && b.top + b.height >= at.top + at.height - m
+}
+
+/// Whether a human track whose template matched region `r` (its vote `vote`) at `at`
+/// takes the region's box whatever its size (rule 25 of docs/core.md;
+/// `tracking.part_growth`, 0 disables): the region is moving, votes person, stands taller
+/// than wide (a walker does; the blob a change of light leaves round a walker need not),
+/// holds the match and is [`REGION_MIN_RATIO`] to `max_growth` x the track's box `bbox`.
+/// The caller checks that no other track stands in the region. A track born on a piece of
+/// a walker (its torso, while the rest was a ghost's) and matched inside the walker's
+/// region by rule 24 otherwise reports the piece for the rest of its life.
+pub fn grows_to_whole(
+    at: &FBox,
+    bbox: &FBox,
+    class: TargetClass,
+    r: &Region,
+    vote: Option<TargetClass>,
+    max_growth: f32,
+) -> bool {
+    let b = FBox::of_region(r);
+    let ratio = b.area() / bbox.area().max(1.0);
+    class == TargetClass::Human
+        && vote == Some(TargetClass::Human)
+        && r.is_moving()
+        && r.height() > r.width()
+        && ratio >= REGION_MIN_RATIO
+        && ratio <= max_growth
+        && holds(&b, at)
 }
 
 /// Share of the matched box's height a region inside it must span to be shrunk to: a
@@ -524,12 +613,15 @@ impl Track {
         let old = self.bbox.centre();
         if good {
             self.since_good = 0;
+            // A match the part search found inside a region of another class (a walker
+            // beside a car leaving at the border) is not the region's box (rule 24).
+            let own = m.regrow || class_of == Some(self.class);
             let region_box = region
-                .filter(|_| !shared)
+                .filter(|_| !shared && (!m.inside || own))
                 .map(|r| FBox::of_region(&r))
                 .filter(|b| {
                     let ratio = b.area() / self.bbox.area().max(1.0);
-                    (0.4..=2.5).contains(&ratio) || !vigil || m.regrow
+                    (REGION_MIN_RATIO..=REGION_MAX_RATIO).contains(&ratio) || !vigil || m.regrow
                 });
             let crop = if tc.motion_crop {
                 Crop::from_velocity(self.velocity.0, self.velocity.1)
@@ -777,8 +869,14 @@ fn reported_box(b: &FBox, shadow: (u16, u16), inset: Inset, size: (f32, f32)) ->
     }
 }
 
+/// Share of a track's box inside an older reported track's box that makes it a piece of
+/// that target ([`drop_duplicates`]).
+const INSIDE_SHARE: f32 = 0.9;
+
 /// Two tracks on one object (a target split by differencing and classified twice): when
-/// their boxes overlap (IoU > 0.5) and they move alike for 3 frames, the younger is dropped.
+/// their boxes overlap (IoU > 0.5), or the younger's box lies inside the older's and the
+/// older is reported (rule 26 of docs/core.md: a piece of a walker, such as its torso,
+/// tracked beside the walker), and they move alike for 3 frames, the younger is dropped.
 /// Crossing targets overlap too, but move differently.
 pub fn drop_duplicates(tracks: &mut [Track]) {
     for i in 0..tracks.len() {
@@ -791,7 +889,7 @@ pub fn drop_duplicates(tracks: &mut [Track]) {
             let dv = ((a.velocity.0 - b.velocity.0).powi(2)
                 + (a.velocity.1 - b.velocity.1).powi(2))
             .sqrt();
-            if a.bbox.iou(&b.bbox) > 0.5 && dv < 1.0 {
+            if dv < 1.0 && (a.bbox.iou(&b.bbox) > 0.5 || (b.reported && a.bbox.inside(&b.bbox))) {
                 dup = true;
             }
         }
@@ -862,6 +960,73 @@ mod tests {
         assert!(ghost.moving_share() >= least, "{least}");
         // Off, every region is.
         assert_eq!(least_moving_share(&regions, |_| true, 0.0), 0.0);
+    }
+
+    #[test]
+    fn a_torsos_template_is_searched_where_the_torso_is() {
+        // A walker's region, 48 x 81 (mixed-traffic seed 201), and a template of its
+        // torso, 17 x 45, predicted at (110, 152): the search starts there, not centred.
+        let walker = region(100, 150, 148, 231, 700);
+        assert_eq!(part_search_start(&walker, (17, 45), (110, 152)), (110, 152));
+        // Predicted past the region's sides, the start is the nearest place inside it.
+        assert_eq!(part_search_start(&walker, (17, 45), (90, 200)), (100, 186));
+        assert_eq!(part_search_start(&walker, (17, 45), (140, 100)), (131, 150));
+        // Along a side the region is no longer than the template: centred, as before.
+        let narrow = region(100, 150, 110, 231, 300);
+        assert_eq!(part_search_start(&narrow, (17, 45), (90, 160)), (97, 160));
+    }
+
+    #[test]
+    fn a_piece_of_a_walker_grows_to_the_walkers_region() {
+        use TargetClass::{Human, Vehicle};
+        // The torso's box 17 x 45 and its match inside the walker's 48 x 81 region: 5.1x.
+        let bbox = fbox(112.0, 152.0, 17.0, 45.0);
+        let at = fbox(112.0, 153.0, 17.0, 45.0);
+        let grows = |r: &Region, class, vote, max| grows_to_whole(&at, &bbox, class, r, vote, max);
+        let walker = region(100, 150, 148, 231, 700);
+        assert!(grows(&walker, Human, Some(Human), 6.0));
+        // Not past `max_growth`; a region near the box's size is the walker too.
+        assert!(!grows(&walker, Human, Some(Human), 5.0));
+        assert!(grows(
+            &region(108, 150, 136, 200, 500),
+            Human,
+            Some(Human),
+            6.0
+        ));
+        // Not a vehicle's track, nor a region that votes otherwise or none.
+        assert!(!grows(&walker, Vehicle, Some(Human), 6.0));
+        assert!(!grows(&walker, Human, Some(Vehicle), 6.0));
+        assert!(!grows(&walker, Human, None, 6.0));
+        // Not a region wider than tall (light changing round a walker), one that does
+        // not hold the match, or one that does not move.
+        assert!(!grows(
+            &region(90, 150, 160, 200, 700),
+            Human,
+            Some(Human),
+            6.0
+        ));
+        assert!(!grows(
+            &region(120, 150, 168, 231, 700),
+            Human,
+            Some(Human),
+            6.0
+        ));
+        assert!(!grows(
+            &region(100, 150, 148, 231, 0),
+            Human,
+            Some(Human),
+            6.0
+        ));
+    }
+
+    #[test]
+    fn a_box_nine_tenths_in_another_is_inside_it() {
+        let walker = fbox(100.0, 150.0, 48.0, 81.0);
+        assert!(fbox(112.0, 152.0, 17.0, 45.0).inside(&walker));
+        // 2 of 17 columns out: 88 % in.
+        assert!(!fbox(133.0, 152.0, 17.0, 45.0).inside(&walker));
+        assert!(!fbox(200.0, 152.0, 17.0, 45.0).inside(&walker));
+        assert!(!walker.inside(&fbox(112.0, 152.0, 17.0, 45.0)));
     }
 
     #[test]

@@ -1106,7 +1106,9 @@ struct EntryVotes {
 /// The vote of a region's ID(x) in vigil mode. A region cut by the image border has the
 /// shape of neither class (a car half in view stands like a person) and does not vote,
 /// unless a side cut has left it too wide for a person (`classify.entry_vehicle_aspect`):
-/// the cut only narrows a region, so a car entering votes before it is wholly in view. A
+/// the cut only narrows a region, so a car entering votes before it is wholly in view,
+/// even while ID(x) calls its odd shape clutter, unless the region is also cut at the top
+/// or bottom (a tree's crown in a corner of the view). A
 /// side-cut region at least `classify.entry_person_aspect` times as tall as wide that
 /// ID(x) calls a person votes person: a walker entering is such a slice from its first
 /// columns (a car's first columns are as tall as the car but small, and ID(x) mostly
@@ -1126,7 +1128,7 @@ fn border_vote(
     } else if side_cut
         && f.aspect < entry.vehicle_aspect
         && r.height() >= entry.vehicle_rows
-        && class != TargetClass::Other
+        && (class != TargetClass::Other || (r.y0 > 0 && r.y1 < h))
     {
         Some(TargetClass::Vehicle)
     } else if side_cut
@@ -1430,8 +1432,10 @@ mod tests {
         // body as it enters): no vote.
         assert_eq!(vote(region(0, 210, 25, 218), Vehicle), None);
         assert_eq!(vote(region(0, 206, 25, 218), Vehicle), Some(Vehicle));
-        // Wide but clutter to ID(x) (a swaying branch at the border): no vote.
-        assert_eq!(vote(region(0, 100, 40, 120), Other), None);
+        // Wide but clutter to ID(x) (a car's front entering, its shape odd): a vehicle
+        // still; in a corner, also cut at the top (a tree's crown): no vote.
+        assert_eq!(vote(region(0, 100, 40, 120), Other), Some(Vehicle));
+        assert_eq!(vote(region(280, 0, 320, 20), Other), None);
         // Cut at the top or bottom: the cut shortens it, so wide proves nothing.
         assert_eq!(vote(region(100, 0, 140, 20), Human), None);
         assert_eq!(vote(region(100, 220, 140, 240), Vehicle), None);

@@ -26,7 +26,15 @@ const LOOPS: usize = 12;
 
 /// The options compared with the default, each with its name.
 fn variants() -> Vec<(&'static str, CoreConfig)> {
-    vec![("static-off", static_off())]
+    vec![("static-off", static_off()), ("part-off", part_off())]
+}
+
+/// The default core without the part search and growth (rules 24-25 of docs/core.md).
+fn part_off() -> CoreConfig {
+    let mut config = CoreConfig::default();
+    config.tracking.part_search = false;
+    config.tracking.part_growth = 0.0;
+    config
 }
 
 /// One frame on one core: (CPU ns, targets).

@@ -22,7 +22,7 @@ pub struct Match {
     pub regrow: bool,
     /// The template matched inside the region by the part search (rule 24), away from
     /// its centre: the track takes the region's box only when the region votes its class
-    /// or [`grows_to_whole`] holds.
+    /// (as every region [`grows_to_whole`] accepts does).
     pub inside: bool,
 }
 
@@ -47,9 +47,15 @@ impl FBox {
 
     /// True when at least [`INSIDE_SHARE`] of this box lies in `o`.
     pub fn inside(&self, o: &FBox) -> bool {
-        let w = (self.left + self.width).min(o.left + o.width) - self.left.max(o.left);
-        let h = (self.top + self.height).min(o.top + o.height) - self.top.max(o.top);
-        w > 0.0 && h > 0.0 && w * h >= INSIDE_SHARE * self.area()
+        let inter = self.overlap(o);
+        inter > 0.0 && inter >= INSIDE_SHARE * self.area()
+    }
+
+    /// The area this box and `o` share (0 when they do not meet).
+    fn overlap(&self, o: &FBox) -> f32 {
+        let ix = (self.left + self.width).min(o.left + o.width) - self.left.max(o.left);
+        let iy = (self.top + self.height).min(o.top + o.height) - self.top.max(o.top);
+        if ix <= 0.0 || iy <= 0.0 { 0.0 } else { ix * iy }
     }
 
     pub fn centre(&self) -> (f32, f32) {
@@ -61,12 +67,10 @@ impl FBox {
     }
 
     pub fn iou(&self, o: &FBox) -> f32 {
-        let ix = (self.left + self.width).min(o.left + o.width) - self.left.max(o.left);
-        let iy = (self.top + self.height).min(o.top + o.height) - self.top.max(o.top);
-        if ix <= 0.0 || iy <= 0.0 {
+        let inter = self.overlap(o);
+        if inter == 0.0 {
             return 0.0;
         }
-        let inter = ix * iy;
         inter / (self.area() + o.area() - inter)
     }
 
@@ -191,6 +195,8 @@ pub fn best_match(
         ..Match::default()
     };
     let near = |r: &Region| (r.cx - px).powi(2) + (r.cy - py).powi(2) <= gate * gate;
+    // Where the velocity predicts the template: a start of the part search (rule 24) and
+    // of the search beside R_n(0).
     let from = (
         t.tpl_left + vx.round() as i32,
         t.tpl_top + vy.round() as i32,
@@ -242,11 +248,7 @@ pub fn best_match(
         inside: false,
     };
     if vigil && speed > 0.5 {
-        let (s, l, tp) = search.search(
-            t.tpl_left + vx.round() as i32,
-            t.tpl_top + vy.round() as i32,
-            tc.search_radius,
-        );
+        let (s, l, tp) = search.search(from.0, from.1, tc.search_radius);
         if s > r0.score {
             r0 = Match {
                 score: s,
@@ -614,8 +616,9 @@ impl Track {
         if good {
             self.since_good = 0;
             // A match the part search found inside a region of another class (a walker
-            // beside a car leaving at the border) is not the region's box (rule 24).
-            let own = m.regrow || class_of == Some(self.class);
+            // beside a car leaving at the border) is not the region's box (rule 24). A
+            // region rule 25 lets the track grow to votes its class too.
+            let own = class_of == Some(self.class);
             let region_box = region
                 .filter(|_| !shared && (!m.inside || own))
                 .map(|r| FBox::of_region(&r))

@@ -448,6 +448,12 @@ pub struct TrackingConfig {
     /// holds the match, has no other track in it and is 2.5 to this many times the track's
     /// box takes the region's box (vigil mode; 0 disables): the piece grows to the walker.
     pub part_growth: f32,
+    /// A track leaving through an image border (moving out, over a tenth of its box
+    /// beyond it) whose match would move its template back inward by more than this many
+    /// px is lost: it has left (vigil mode; 0 disables). The template's pixels outside
+    /// the image do not score, and whatever moves at the border (a car entering) then
+    /// outscores the last of them.
+    pub exit_turn: f32,
 }
 
 impl TrackingConfig {
@@ -488,6 +494,7 @@ impl Default for TrackingConfig {
             ghost_share: 0.33,
             part_search: true,
             part_growth: 6.0,
+            exit_turn: 2.0,
         }
     }
 }
@@ -776,6 +783,11 @@ impl CoreConfig {
             "must be 0 (off) or 2.5 to 100 (times the track's box)",
         );
         check(
+            t.exit_turn.is_finite() && t.exit_turn >= 0.0,
+            "tracking.exit_turn",
+            "must be 0 or more px (0 disables)",
+        );
+        check(
             unit(t.reanchor_offset),
             "tracking.reanchor_offset",
             "must be 0 to 1 (a share of the template's side), 0 disables",
@@ -927,6 +939,11 @@ mod tests {
         assert_eq!(errs.len(), 1, "{errs:?}");
         assert!(errs[0].starts_with("tracking.part_growth: "));
         c.tracking.part_growth = 0.0;
+        c.tracking.exit_turn = -1.0;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 1, "{errs:?}");
+        assert!(errs[0].starts_with("tracking.exit_turn: "));
+        c.tracking.exit_turn = 0.0;
         assert!(c.validate().is_empty());
     }
 }

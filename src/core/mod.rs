@@ -772,6 +772,17 @@ impl Core {
             let planes = self.buf.planes(frame);
             let mut m = track::best_match(t, planes, &self.regions, &tc, vigil, &mut self.searcher);
             let at = t.template_box(&m);
+            // Rule 27: a target leaving through a border has left; the match that would
+            // turn it back there is on whatever else moves at the border.
+            let size = (self.buf.width, self.buf.height);
+            let exit = vigil && m.score >= tc.ncc_min;
+            let moved = (m.left - t.tpl_left, m.top - t.tpl_top);
+            if exit && track::turns_back_at_border(&t.bbox, t.velocity, moved, size, tc.exit_turn) {
+                self.tracks[i].lost = true;
+                self.tracks[i].pending = track::Match::default();
+                i += 1;
+                continue;
+            }
             if let (true, Some(r)) = (vigil && tc.part_growth > 0.0, m.region) {
                 let reg = &self.regions[r];
                 let vote = self.votes[r];
@@ -824,6 +835,9 @@ impl Core {
         }
         let (w, h) = (self.buf.width, self.buf.height);
         for i in 0..self.tracks.len() {
+            if self.tracks[i].lost {
+                continue; // left the image (rule 27)
+            }
             let m = self.tracks[i].pending;
             let shared = m.region.is_some_and(|r| self.claims[r] > 1);
             let planes = self.buf.planes(frame);

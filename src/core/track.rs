@@ -271,6 +271,39 @@ pub fn best_match(
     }
 }
 
+/// The least speed along an axis, px per frame, at which a track leaves through a border.
+const EXIT_SPEED: f32 = 0.5;
+/// The least share of a leaving track's box beyond the border: a walker's feet touching
+/// the bottom of the image while the box jitters is not leaving.
+const EXIT_SHARE: f32 = 0.1;
+
+/// True when a match that moves a track's template by `moved` turns the track back at an
+/// image border it is leaving through (rule 27 of docs/core.md; `tracking.exit_turn`, 0
+/// disables): moving out along an axis (velocity `v`, over half a pixel per frame), its
+/// box `b` over a tenth of its side beyond that border, the match moves the template back
+/// inward by more than `turn` px. Positions outside the image do
+/// not score, so a template leaving the image is matched on its last pixels in view, and
+/// whatever moves at the border then outscores them: on mixed-traffic seed 201 a walker's
+/// track leaving at the left took the region of a car entering there and rode it across
+/// the image for 19 frames, claiming it, so the car was never tracked.
+pub fn turns_back_at_border(
+    b: &FBox,
+    v: (f32, f32),
+    moved: (i32, i32),
+    size: (usize, usize),
+    turn: f32,
+) -> bool {
+    let (vx, vy) = v;
+    let (dx, dy) = (moved.0 as f32, moved.1 as f32);
+    let (w, h) = (size.0 as f32, size.1 as f32);
+    let beyond = |out: f32, side: f32| out > EXIT_SHARE * side;
+    turn > 0.0
+        && ((vx < -EXIT_SPEED && beyond(-b.left, b.width) && dx > turn)
+            || (vx > EXIT_SPEED && beyond(b.left + b.width - w, b.width) && dx < -turn)
+            || (vy < -EXIT_SPEED && beyond(-b.top, b.height) && dy > turn)
+            || (vy > EXIT_SPEED && beyond(b.top + b.height - h, b.height) && dy < -turn))
+}
+
 /// Where a second search of candidate region `r` for a template of `size` starts (rule 24
 /// of docs/core.md; `tracking.part_search`): along each side the region is longer than
 /// the template, the place inside it nearest `from` (where the velocity predicts the
@@ -963,6 +996,47 @@ mod tests {
         assert!(ghost.moving_share() >= least, "{least}");
         // Off, every region is.
         assert_eq!(least_moving_share(&regions, |_| true, 0.0), 0.0);
+    }
+
+    #[test]
+    fn a_track_leaving_through_a_border_does_not_turn_back_there() {
+        // Mixed-traffic seed 201: a walker's 34 x 57 box, 17.5 px beyond the left border,
+        // moving left at 3.7 px per frame; the match would move its template 24 px right,
+        // onto the car entering there.
+        let (size, v) = ((320, 240), (-3.7, 0.0));
+        let b = fbox(-17.5, 143.0, 34.0, 57.0);
+        assert!(turns_back_at_border(&b, v, (24, 0), size, 2.0));
+        // Moving on out, or back by no more than `turn`, or with the rule off: not.
+        assert!(!turns_back_at_border(&b, v, (-4, 0), size, 2.0));
+        assert!(!turns_back_at_border(&b, v, (2, 0), size, 2.0));
+        assert!(!turns_back_at_border(&b, v, (24, 0), size, 0.0));
+        // Not beyond the border by a tenth of its width, or not moving out: not leaving.
+        let edge = fbox(-3.0, 143.0, 34.0, 57.0);
+        assert!(!turns_back_at_border(&edge, v, (24, 0), size, 2.0));
+        assert!(!turns_back_at_border(&b, (0.3, 0.0), (24, 0), size, 2.0));
+        // The same at the other three borders.
+        let right = fbox(303.5, 143.0, 34.0, 57.0);
+        assert!(turns_back_at_border(
+            &right,
+            (3.7, 0.0),
+            (-24, 0),
+            size,
+            2.0
+        ));
+        let top = fbox(100.0, -10.0, 34.0, 57.0);
+        assert!(turns_back_at_border(&top, (0.0, -2.0), (0, 5), size, 2.0));
+        // A walker's feet touching the bottom while its box jitters is not leaving
+        // (pedestrians-occlusion seed 201: 3 px of a 77 px box below the image).
+        let feet = fbox(99.0, 166.0, 37.0, 77.0);
+        assert!(!turns_back_at_border(&feet, (0.0, 2.0), (0, -4), size, 2.0));
+        let bottom = fbox(99.0, 200.0, 37.0, 77.0);
+        assert!(turns_back_at_border(
+            &bottom,
+            (0.0, 2.0),
+            (0, -4),
+            size,
+            2.0
+        ));
     }
 
     #[test]

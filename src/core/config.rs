@@ -448,6 +448,11 @@ pub struct TrackingConfig {
     /// holds the match, has no other track in it and is 2.5 to this many times the track's
     /// box takes the region's box (vigil mode; 0 disables): the piece grows to the walker.
     pub part_growth: f32,
+    /// A vehicle track's template is also searched, in each candidate region shorter
+    /// than it along a side, where it covers the region nearest where the velocity
+    /// predicts it (vigil mode): a car leaving the image, whose region is only its part
+    /// still in view, is matched on that region.
+    pub cover_search: bool,
     /// A track leaving through an image border (moving out, over a tenth of its box
     /// beyond it) whose match would move its template back inward by more than this many
     /// px is lost: it has left (vigil mode; 0 disables). The template's pixels outside
@@ -494,6 +499,7 @@ impl Default for TrackingConfig {
             ghost_share: 0.33,
             part_search: true,
             part_growth: 6.0,
+            cover_search: true,
             exit_turn: 2.0,
         }
     }

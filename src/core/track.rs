@@ -202,6 +202,7 @@ pub fn best_match(
         t.tpl_top + vy.round() as i32,
     );
     let part_search = vigil && tc.part_search && t.class == TargetClass::Human;
+    let cover_search = vigil && tc.cover_search && t.class == TargetClass::Vehicle;
     let least = if vigil {
         least_moving_share(regions, near, tc.ghost_share)
     } else {
@@ -216,15 +217,20 @@ pub fn best_match(
         let top = (rc.1 - tpl.height as f32 / 2.0).round() as i32;
         let (mut s, mut l, mut tp) = search.search(left, top, tc.search_radius);
         let mut inside = false;
-        // Rule 24: a template of part of a walker is searched where that part is too.
-        if part_search {
-            let start = part_search_start(r, (tpl.width, tpl.height), from);
-            if start != (left, top) {
-                let b = search.search(start.0, start.1, tc.search_radius);
-                if b.0 > s {
-                    (s, l, tp) = b;
-                    inside = true;
-                }
+        // Rule 24: a template of part of a walker is searched where that part is too;
+        // rule 28: a car's template, where it covers a part of the car.
+        let second = if part_search {
+            Some(part_search_start(r, (tpl.width, tpl.height), from))
+        } else if cover_search {
+            Some(cover_search_start(r, (tpl.width, tpl.height), from))
+        } else {
+            None
+        };
+        if let Some(start) = second.filter(|&s| s != (left, top)) {
+            let b = search.search(start.0, start.1, tc.search_radius);
+            if b.0 > s {
+                (s, l, tp) = b;
+                inside = true;
             }
         }
         if s > best_region.score {
@@ -318,6 +324,30 @@ fn part_search_start(r: &Region, size: (u32, u32), from: (i32, i32)) -> (i32, i3
     let along = |lo: u32, hi: u32, side: u32, centre: f32, at: i32| {
         if hi - lo > side {
             at.clamp(lo as i32, (hi - side) as i32)
+        } else {
+            (centre - side as f32 / 2.0).round() as i32
+        }
+    };
+    (
+        along(r.x0, r.x1, size.0, c.0, from.0),
+        along(r.y0, r.y1, size.1, c.1, from.1),
+    )
+}
+
+/// Where a second search of candidate region `r` for a vehicle's template of `size`
+/// starts (rule 28 of docs/core.md; `tracking.cover_search`): along each side the region
+/// is no longer than the template, the place nearest `from` (where the velocity predicts
+/// the template) at which the template still covers the region; along the others,
+/// centred. A car leaving the image is a region as wide as its part still in view, and
+/// a search centred on that region puts the template's middle on it, too far from where
+/// the car's template lies (half of it beyond the border) for the search radius to reach:
+/// R_n(0) won, the box went on at the car's speed without its region and was lost two
+/// frames early (car-crossing seed 202).
+fn cover_search_start(r: &Region, size: (u32, u32), from: (i32, i32)) -> (i32, i32) {
+    let c = FBox::of_region(r).centre();
+    let along = |lo: u32, hi: u32, side: u32, centre: f32, at: i32| {
+        if hi - lo <= side {
+            at.clamp(hi as i32 - side as i32, lo as i32)
         } else {
             (centre - side as f32 / 2.0).round() as i32
         }
@@ -1051,6 +1081,21 @@ mod tests {
         // Along a side the region is no longer than the template: centred, as before.
         let narrow = region(100, 150, 110, 231, 300);
         assert_eq!(part_search_start(&narrow, (17, 45), (90, 160)), (97, 160));
+    }
+
+    #[test]
+    fn a_cars_template_is_searched_where_it_covers_the_part_in_view() {
+        // Car-crossing seed 202: the car's 81 x 38 template, predicted at (-33, 105), and
+        // its region at the left border, 52 x 38, the part still in view. The start is
+        // the place nearest the prediction where the template covers the region; the
+        // centred search starts at (-14, 105), beyond the search's reach.
+        let part = region(0, 105, 52, 143, 900);
+        assert_eq!(cover_search_start(&part, (81, 38), (-33, 105)), (-29, 105));
+        // Predicted where the template covers the region already: there.
+        assert_eq!(cover_search_start(&part, (81, 38), (-10, 105)), (-10, 105));
+        // Along a side the region is longer than the template: centred.
+        let tall = region(0, 100, 52, 160, 900);
+        assert_eq!(cover_search_start(&tall, (81, 38), (-33, 105)), (-29, 111));
     }
 
     #[test]

@@ -26,7 +26,11 @@ const LOOPS: usize = 12;
 
 /// The options compared with the default, each with its name.
 fn variants() -> Vec<(&'static str, CoreConfig)> {
-    vec![("static-off", static_off()), ("part-off", part_off())]
+    vec![
+        ("static-off", static_off()),
+        ("part-off", part_off()),
+        ("border-off", border_off()),
+    ]
 }
 
 /// The default core without the part search and growth (rules 24-25 of docs/core.md).
@@ -34,6 +38,15 @@ fn part_off() -> CoreConfig {
     let mut config = CoreConfig::default();
     config.tracking.part_search = false;
     config.tracking.part_growth = 0.0;
+    config
+}
+
+/// The default core without the exit rule and the cover search (rules 27-28 of
+/// docs/core.md).
+fn border_off() -> CoreConfig {
+    let mut config = CoreConfig::default();
+    config.tracking.exit_turn = 0.0;
+    config.tracking.cover_search = false;
     config
 }
 

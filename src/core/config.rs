@@ -292,6 +292,14 @@ pub struct ClassifyConfig {
     /// into view is a tall slice from the first columns, so its history starts while it
     /// enters (vigil mode only; 0 disables).
     pub entry_person_aspect: f32,
+    /// A motion region in view that ID(x) calls clutter votes vehicle when its height over
+    /// width is below this, it covers at least `wide_vehicle_min_area` of the frame and is
+    /// at least `entry_vehicle_min_height` tall: a fast car's region is ragged (its
+    /// dispersedness far beyond the vehicle model's), and nothing else that moves is so
+    /// wide (vigil mode only; 0 disables).
+    pub wide_vehicle_aspect: f32,
+    /// ...the least share of the frame such a region covers (0-1).
+    pub wide_vehicle_min_area: f32,
     /// A potential target whose motion region grows or shrinks by more than this factor
     /// from one frame to the next is another object now (two merged, or one split off):
     /// its class histogram, age and travel start again (vigil mode only; 0 disables).
@@ -331,6 +339,8 @@ impl Default for ClassifyConfig {
             min_travel: 0.02,
             min_straightness: 0.4,
             entry_vehicle_aspect: 0.75,
+            wide_vehicle_aspect: 0.6,
+            wide_vehicle_min_area: 0.027,
             entry_vehicle_min_height: 0.05,
             entry_person_aspect: 2.0,
             max_area_change: 2.0,
@@ -734,6 +744,17 @@ impl CoreConfig {
             "classify.entry_vehicle_min_height",
             "must be 0 to 1 (a share of the image height)",
         );
+        let a = self.classify.wide_vehicle_aspect;
+        check(
+            a.is_finite() && (0.0..=1.0).contains(&a),
+            "classify.wide_vehicle_aspect",
+            "must be 0 to 1 (height over width; 0 disables)",
+        );
+        check(
+            unit(self.classify.wide_vehicle_min_area),
+            "classify.wide_vehicle_min_area",
+            "must be 0 to 1 (a share of the frame)",
+        );
         let a = self.classify.entry_person_aspect;
         check(
             a == 0.0 || (a.is_finite() && a >= 1.0),
@@ -950,6 +971,14 @@ mod tests {
         assert_eq!(errs.len(), 1, "{errs:?}");
         assert!(errs[0].starts_with("tracking.exit_turn: "));
         c.tracking.exit_turn = 0.0;
+        c.classify.wide_vehicle_aspect = 1.5;
+        c.classify.wide_vehicle_min_area = -0.1;
+        let errs = c.validate();
+        assert_eq!(errs.len(), 2, "{errs:?}");
+        assert!(errs[0].starts_with("classify.wide_vehicle_aspect: "));
+        assert!(errs[1].starts_with("classify.wide_vehicle_min_area: "));
+        c.classify.wide_vehicle_aspect = 0.0;
+        c.classify.wide_vehicle_min_area = 0.0;
         assert!(c.validate().is_empty());
     }
 }

@@ -625,6 +625,8 @@ impl Core {
             vehicle_aspect: cc.entry_vehicle_aspect,
             vehicle_rows: (cc.entry_vehicle_min_height * h as f32).ceil() as u32,
             person_aspect: cc.entry_person_aspect,
+            wide_aspect: cc.wide_vehicle_aspect,
+            wide_min_area: 100.0 * cc.wide_vehicle_min_area,
         };
         for r in &self.regions {
             let f = Features::of_region(r, frame_pixels);
@@ -1115,9 +1117,16 @@ struct EntryVotes {
     vehicle_aspect: f32,
     vehicle_rows: u32,
     person_aspect: f32,
+    wide_aspect: f32,
+    wide_min_area: f32,
 }
 
-/// The vote of a region's ID(x) in vigil mode. A region cut by the image border has the
+/// The vote of a region's ID(x) in vigil mode. A region in view that ID(x) calls clutter
+/// votes vehicle when it is wide (under `classify.wide_vehicle_aspect` height over width),
+/// large (`classify.wide_vehicle_min_area` of the frame) and at least
+/// `classify.entry_vehicle_min_height` tall (rule 29 of docs/core.md): a fast car's
+/// region is ragged with its leading and trailing edges, its dispersedness far beyond the
+/// vehicle model's, yet no person or group of people is that wide. A region cut by the image border has the
 /// shape of neither class (a car half in view stands like a person) and does not vote,
 /// unless a side cut has left it too wide for a person (`classify.entry_vehicle_aspect`):
 /// the cut only narrows a region, so a car entering votes before it is wholly in view,
@@ -1138,7 +1147,14 @@ fn border_vote(
 ) -> Option<TargetClass> {
     let side_cut = r.x0 == 0 || r.x1 >= w;
     if !side_cut && r.y0 > 0 && r.y1 < h {
-        Some(class)
+        let wide = f.aspect < entry.wide_aspect
+            && f.area >= entry.wide_min_area
+            && r.height() >= entry.vehicle_rows;
+        if class == TargetClass::Other && wide {
+            Some(TargetClass::Vehicle)
+        } else {
+            Some(class)
+        }
     } else if side_cut
         && f.aspect < entry.vehicle_aspect
         && r.height() >= entry.vehicle_rows
@@ -1423,6 +1439,8 @@ mod tests {
                 vehicle_aspect: 0.75,
                 vehicle_rows: 12,
                 person_aspect: 2.0,
+                wide_aspect: 0.0,
+                wide_min_area: 2.7,
             };
             border_vote(&r, &f, class, size, &entry)
         };
@@ -1460,11 +1478,41 @@ mod tests {
             vehicle_aspect,
             vehicle_rows: 12,
             person_aspect,
+            wide_aspect: 0.0,
+            wide_min_area: 2.7,
         };
         assert_eq!(border_vote(&r, &f, Human, size, &off(0.0, 2.0)), None);
         let r = region(0, 100, 8, 130);
         let f = Features::of_region(&r, 320 * 240);
         assert_eq!(border_vote(&r, &f, Human, size, &off(0.75, 0.0)), None);
+    }
+
+    #[test]
+    fn a_wide_large_region_in_view_votes_vehicle_though_clutter_to_id_x() {
+        let vote = |r: Region, class, wide_aspect| {
+            let f = Features::of_region(&r, 320 * 240);
+            let entry = EntryVotes {
+                vehicle_aspect: 0.75,
+                vehicle_rows: 12,
+                person_aspect: 2.0,
+                wide_aspect,
+                wide_min_area: 2.7,
+            };
+            border_vote(&r, &f, class, (320, 240), &entry)
+        };
+        use TargetClass::{Human, Other, Vehicle};
+        // A fast car in view (mixed-traffic seed 201): 150 x 64, ragged, clutter to ID(x).
+        let car = region(52, 115, 202, 179);
+        assert_eq!(vote(car, Other, 0.6), Some(Vehicle));
+        // ID(x)'s own word stands when it has one; with the rule off, clutter stays.
+        assert_eq!(vote(car, Human, 0.6), Some(Human));
+        assert_eq!(vote(car, Other, 0.0), Some(Other));
+        // Not as tall as wide x 0.6 (three walkers side by side, 60 x 80): clutter.
+        assert_eq!(vote(region(100, 100, 160, 180), Other, 0.6), Some(Other));
+        // Wide but small (a distant car, 30 x 12: 0.5 % of the frame), or flat (a strip
+        // of light 250 x 10, 3.3 % of the frame but 10 rows tall): clutter.
+        assert_eq!(vote(region(100, 100, 130, 112), Other, 0.6), Some(Other));
+        assert_eq!(vote(region(30, 100, 280, 110), Other, 0.6), Some(Other));
     }
 
     #[test]

@@ -295,8 +295,8 @@ pub struct ClassifyConfig {
     /// A motion region in view that ID(x) calls clutter votes vehicle when its height over
     /// width is below this, it covers at least `wide_vehicle_min_area` of the frame and is
     /// at least `entry_vehicle_min_height` tall: a fast car's region is ragged (its
-    /// dispersedness far beyond the vehicle model's), and nothing else that moves is so
-    /// wide (vigil mode only; 0 disables).
+    /// dispersedness far beyond the vehicle model's), and no single person is so wide (a
+    /// group walking abreast can be; vigil mode only; 0 disables).
     pub wide_vehicle_aspect: f32,
     /// ...the least share of the frame such a region covers (0-1).
     pub wide_vehicle_min_area: f32,

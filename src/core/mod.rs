@@ -621,7 +621,7 @@ impl Core {
         let frame_pixels = b.width * b.height;
         let (w, h) = (b.width as u32, b.height as u32);
         let cc = &self.config.classify;
-        let entry = EntryVotes {
+        let rules = VoteRules {
             vehicle_aspect: cc.entry_vehicle_aspect,
             vehicle_rows: (cc.entry_vehicle_min_height * h as f32).ceil() as u32,
             person_aspect: cc.entry_person_aspect,
@@ -634,7 +634,7 @@ impl Core {
             self.features.push(f);
             self.classes.push(class);
             let vote = if vigil {
-                border_vote(r, &f, class, (w, h), &entry)
+                border_vote(r, &f, class, (w, h), &rules)
             } else {
                 Some(class)
             };
@@ -768,6 +768,7 @@ impl Core {
         let tc = self.config.tracking.clone();
         // Match every track first, then update: a region two tracks both explain (an
         // occlusion) is known to be shared before either uses it for its box.
+        let size = (self.buf.width, self.buf.height);
         let mut i = 0;
         while i < self.tracks.len() {
             let t = &self.tracks[i];
@@ -775,13 +776,12 @@ impl Core {
             let mut m = track::best_match(t, planes, &self.regions, &tc, vigil, &mut self.searcher);
             let at = t.template_box(&m);
             // Rule 27: a target leaving through a border has left; the match that would
-            // turn it back there is on whatever else moves at the border.
-            let size = (self.buf.width, self.buf.height);
+            // turn it back there is on whatever else moves at the border. A lost track is
+            // not applied below and claims no region.
             let exit = vigil && m.score >= tc.ncc_min;
             let moved = (m.left - t.tpl_left, m.top - t.tpl_top);
             if exit && track::turns_back_at_border(&t.bbox, t.velocity, moved, size, tc.exit_turn) {
                 self.tracks[i].lost = true;
-                self.tracks[i].pending = track::Match::default();
                 i += 1;
                 continue;
             }
@@ -1111,9 +1111,11 @@ impl Core {
     }
 }
 
-/// The side-cut regions that vote (`classify.entry_*`): below this height over width and
-/// at least this many rows high a vehicle, at least this height over width a person.
-struct EntryVotes {
+/// The regions whose vote is not ID(x)'s own: side-cut regions (`classify.entry_*`; below
+/// `vehicle_aspect` height over width and at least `vehicle_rows` high a vehicle, at least
+/// `person_aspect` a person) and wide, large regions in view (`classify.wide_vehicle_*`;
+/// `wide_min_area` in percent of the frame, as [`Features::area`]).
+struct VoteRules {
     vehicle_aspect: f32,
     vehicle_rows: u32,
     person_aspect: f32,
@@ -1126,7 +1128,8 @@ struct EntryVotes {
 /// large (`classify.wide_vehicle_min_area` of the frame) and at least
 /// `classify.entry_vehicle_min_height` tall (rule 29 of docs/core.md): a fast car's
 /// region is ragged with its leading and trailing edges, its dispersedness far beyond the
-/// vehicle model's, yet no person or group of people is that wide. A region cut by the image border has the
+/// vehicle model's, yet no single person is that wide (a group walking abreast can be,
+/// and votes vehicle if ID(x) calls it clutter: docs/core.md says so). A region cut by the image border has the
 /// shape of neither class (a car half in view stands like a person) and does not vote,
 /// unless a side cut has left it too wide for a person (`classify.entry_vehicle_aspect`):
 /// the cut only narrows a region, so a car entering votes before it is wholly in view,
@@ -1143,27 +1146,27 @@ fn border_vote(
     f: &Features,
     class: TargetClass,
     (w, h): (u32, u32),
-    entry: &EntryVotes,
+    rules: &VoteRules,
 ) -> Option<TargetClass> {
     let side_cut = r.x0 == 0 || r.x1 >= w;
     if !side_cut && r.y0 > 0 && r.y1 < h {
-        let wide = f.aspect < entry.wide_aspect
-            && f.area >= entry.wide_min_area
-            && r.height() >= entry.vehicle_rows;
+        let wide = f.aspect < rules.wide_aspect
+            && f.area >= rules.wide_min_area
+            && r.height() >= rules.vehicle_rows;
         if class == TargetClass::Other && wide {
             Some(TargetClass::Vehicle)
         } else {
             Some(class)
         }
     } else if side_cut
-        && f.aspect < entry.vehicle_aspect
-        && r.height() >= entry.vehicle_rows
+        && f.aspect < rules.vehicle_aspect
+        && r.height() >= rules.vehicle_rows
         && (class != TargetClass::Other || (r.y0 > 0 && r.y1 < h))
     {
         Some(TargetClass::Vehicle)
     } else if side_cut
-        && entry.person_aspect > 0.0
-        && f.aspect >= entry.person_aspect
+        && rules.person_aspect > 0.0
+        && f.aspect >= rules.person_aspect
         && class == TargetClass::Human
     {
         Some(TargetClass::Human)
@@ -1435,14 +1438,14 @@ mod tests {
         let size = (320, 240);
         let vote = |r: Region, class| {
             let f = Features::of_region(&r, 320 * 240);
-            let entry = EntryVotes {
+            let rules = VoteRules {
                 vehicle_aspect: 0.75,
                 vehicle_rows: 12,
                 person_aspect: 2.0,
                 wide_aspect: 0.0,
                 wide_min_area: 2.7,
             };
-            border_vote(&r, &f, class, size, &entry)
+            border_vote(&r, &f, class, size, &rules)
         };
         use TargetClass::{Human, Other, Vehicle};
         // Wholly in view: its own class.
@@ -1474,7 +1477,7 @@ mod tests {
         // 0 disables the rule.
         let r = region(0, 100, 40, 120);
         let f = Features::of_region(&r, 320 * 240);
-        let off = |vehicle_aspect, person_aspect| EntryVotes {
+        let off = |vehicle_aspect, person_aspect| VoteRules {
             vehicle_aspect,
             vehicle_rows: 12,
             person_aspect,
@@ -1491,14 +1494,14 @@ mod tests {
     fn a_wide_large_region_in_view_votes_vehicle_though_clutter_to_id_x() {
         let vote = |r: Region, class, wide_aspect| {
             let f = Features::of_region(&r, 320 * 240);
-            let entry = EntryVotes {
+            let rules = VoteRules {
                 vehicle_aspect: 0.75,
                 vehicle_rows: 12,
                 person_aspect: 2.0,
                 wide_aspect,
                 wide_min_area: 2.7,
             };
-            border_vote(&r, &f, class, (320, 240), &entry)
+            border_vote(&r, &f, class, (320, 240), &rules)
         };
         use TargetClass::{Human, Other, Vehicle};
         // A fast car in view (mixed-traffic seed 201): 150 x 64, ragged, clutter to ID(x).

@@ -320,18 +320,7 @@ pub fn turns_back_at_border(
 /// walker's region, claims the region, so the walker is neither tracked nor a potential
 /// target.
 fn part_search_start(r: &Region, size: (u32, u32), from: (i32, i32)) -> (i32, i32) {
-    let c = FBox::of_region(r).centre();
-    let along = |lo: u32, hi: u32, side: u32, centre: f32, at: i32| {
-        if hi - lo > side {
-            at.clamp(lo as i32, (hi - side) as i32)
-        } else {
-            (centre - side as f32 / 2.0).round() as i32
-        }
-    };
-    (
-        along(r.x0, r.x1, size.0, c.0, from.0),
-        along(r.y0, r.y1, size.1, c.1, from.1),
-    )
+    nested_start(r, size, from, true)
 }
 
 /// Where a second search of candidate region `r` for a vehicle's template of `size`
@@ -344,10 +333,19 @@ fn part_search_start(r: &Region, size: (u32, u32), from: (i32, i32)) -> (i32, i3
 /// R_n(0) won, the box went on at the car's speed without its region and was lost two
 /// frames early (car-crossing seed 202).
 fn cover_search_start(r: &Region, size: (u32, u32), from: (i32, i32)) -> (i32, i32) {
+    nested_start(r, size, from, false)
+}
+
+/// The start both second searches share: along each side where the region is longer than
+/// the template (`longer`) or no longer (`!longer`), the place nearest `from` at which one
+/// of the two holds the other along that side (positions from `lo` to `hi - side`, either
+/// way round); along the other sides, the template centred on the region.
+fn nested_start(r: &Region, size: (u32, u32), from: (i32, i32), longer: bool) -> (i32, i32) {
     let c = FBox::of_region(r).centre();
     let along = |lo: u32, hi: u32, side: u32, centre: f32, at: i32| {
-        if hi - lo <= side {
-            at.clamp(hi as i32 - side as i32, lo as i32)
+        if (hi - lo > side) == longer {
+            let (a, b) = (lo as i32, hi as i32 - side as i32);
+            at.clamp(a.min(b), a.max(b))
         } else {
             (centre - side as f32 / 2.0).round() as i32
         }

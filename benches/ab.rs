@@ -30,7 +30,15 @@ fn variants() -> Vec<(&'static str, CoreConfig)> {
         ("static-off", static_off()),
         ("part-off", part_off()),
         ("border-off", border_off()),
+        ("stale-off", stale_off()),
     ]
+}
+
+/// The default core without the learning of stale foreground (rule 30 of docs/core.md).
+fn stale_off() -> CoreConfig {
+    let mut config = CoreConfig::default();
+    config.background.stale_frames = 0;
+    config
 }
 
 /// The default core without the part search and growth (rules 24-25 of docs/core.md).

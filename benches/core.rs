@@ -134,6 +134,13 @@ fn bench_kernels(c: &mut Criterion) {
         group.bench_function("learn_background/fast", |b| {
             b.iter(|| difference::learn_background(f0, &mv, &protect, &mut bg2, 41, 2048))
         });
+        let (mut still, mut marks) = (vec![0u8; n], vec![difference::PROTECT; n]);
+        group.bench_function("mark_stale/reference", |b| {
+            b.iter(|| difference::mark_stale_reference(&m, &mv, &mut still, &mut marks, 25))
+        });
+        group.bench_function("mark_stale/fast", |b| {
+            b.iter(|| difference::mark_stale(&m, &mv, &mut still, &mut marks, 25))
+        });
         let mut scratch = vec![0u8; n];
         let mut img = motion.clone();
         // The default clean-up: a closing of the configured size.

@@ -113,7 +113,9 @@ fn tud_campus_and_pets09_tracking() {
     // group's merged region is reported as one person for 47 frames instead of 26, and to
     // -0.137 with the part search and growth (rules 24-25): the same one track holds the
     // group for 85 frames (its box too large to pair) instead of losing it at frame 62.
-    for (clip, mota_floor) in [("tud-campus", -0.19), ("pets09-s3mf1", -0.17)] {
+    // Rule 30 (stale foreground learnt) took pets09-s3mf1 from -0.148 to -0.087: the trail
+    // behind the group is learnt, so fewer false boxes (92 -> 54).
+    for (clip, mota_floor) in [("tud-campus", -0.19), ("pets09-s3mf1", -0.12)] {
         let s = score(&data, clip);
         hold_floor(clip, &s, mota_floor);
     }
@@ -162,7 +164,8 @@ fn cdnet_highway_motion_image_and_vehicles() {
     println!(
         "cdnet-highway motion image: precision {precision:.3} recall {recall:.3} F-measure {f:.3}"
     );
-    // Measured F-measure 0.592, MOTA -0.005.
-    assert!(f > 0.56, "F-measure {f:.3}");
+    // Measured F-measure 0.664, MOTA -0.000 (0.633 and -0.009 before rule 30, which
+    // learns the stale foreground behind dense traffic).
+    assert!(f > 0.64, "F-measure {f:.3}");
     hold_floor("cdnet-highway", &s, -0.05);
 }

@@ -87,6 +87,8 @@ k = "three"
 thresold = 9
 [core.tracking]
 alpha = 2.0
+[core.background]
+stale_frames = 300
 "#,
     )
     .unwrap();
@@ -104,6 +106,7 @@ alpha = 2.0
         "core.difference.k:",
         "core.difference.thresold:",
         "core.tracking.alpha:",
+        "core.background.stale_frames:",
     ] {
         assert!(err.contains(key), "{key} not named in:\n{err}");
     }

@@ -368,3 +368,53 @@ fn a_target_classified_before_the_clutter_map_knows_the_scene_is_tentative() {
     );
     assert!(first.is_some_and(|f| f < new[0]));
 }
+
+/// A scene whose background was learnt with an object in it that is gone from frame 1 on
+/// (its ghost, rows 100-140), with a bright bar moving down the ghost's lower half,
+/// rows 120-140, again and again: one region, with motion in it.
+fn ghost_scene(n: u32) -> Frame {
+    let mut img = vec![100u8; W * H];
+    let fill = |img: &mut [u8], (x0, y0, x1, y1): (usize, usize, usize, usize), v: u8| {
+        for row in img.chunks_exact_mut(W).take(y1).skip(y0) {
+            row[x0..x1].fill(v);
+        }
+    };
+    if n == 0 {
+        fill(&mut img, (100, 100, 140, 140), 40);
+    } else {
+        // Down and back to the top again, so it moves on every frame.
+        let y = 120 + (n as usize * 2) % 16;
+        fill(&mut img, (100, y, 140, y + 6), 200);
+    }
+    Frame::from_vec(W, H, img, u64::from(n)).unwrap()
+}
+
+/// Motion pixels of the last frame in rows 100-115 of the ghost (never crossed by the bar).
+fn ghost_motion_after(config: CoreConfig, frames: u32) -> usize {
+    let mut core = Core::new(config, shape_model());
+    for n in 0..frames {
+        core.process(&ghost_scene(n), &NoStopwatch).unwrap();
+    }
+    let m = core.motion_image();
+    (100..115)
+        .map(|y| {
+            m[y * W + 100..y * W + 140]
+                .iter()
+                .filter(|&&v| v != 0)
+                .count()
+        })
+        .sum()
+}
+
+#[test]
+fn a_ghost_joined_to_motion_is_learnt_once_it_has_stood_still_long() {
+    let mut off = CoreConfig::default();
+    off.background.stale_frames = 0;
+    // Without rule 30 the region moves, so the whole of it is kept from the background.
+    assert_eq!(ghost_motion_after(off, 60), 40 * 15);
+    let mut on = CoreConfig::default();
+    on.background.stale_frames = 25;
+    // Not yet after 20 frames; gone after 40.
+    assert_eq!(ghost_motion_after(on.clone(), 20), 40 * 15);
+    assert_eq!(ghost_motion_after(on, 40), 0);
+}

@@ -108,6 +108,13 @@ pub struct BackgroundConfig {
     /// (frames), unless it has stopped and is matched well where it stands, is learnt into
     /// the background after all (0 = freeze for as long as it is tracked).
     pub max_freeze_frames: u32,
+    /// A foreground pixel that has not moved (three-frame differencing) for this many
+    /// frames running is learnt at once, even inside a region with motion in it (0-255;
+    /// 0 disables; docs/core.md, rule 30). A ghost joined to moving targets (people in
+    /// view when the background was started, a trail behind dense traffic) is otherwise
+    /// never learnt, since the region it belongs to moves. A target's own uniform middle
+    /// is still for as long as it takes to cross it; tracked targets' boxes are kept out.
+    pub stale_frames: u32,
     /// Remove a global brightness offset (the median of I - B) before thresholding, so a
     /// slow illumination change is not motion.
     pub compensate_offset: bool,
@@ -128,6 +135,7 @@ impl Default for BackgroundConfig {
             threshold_floor: 5.0,
             freeze_tracked: true,
             max_freeze_frames: 45,
+            stale_frames: 25,
             compensate_offset: true,
             shadow_ratio: 0.8,
         }
@@ -613,6 +621,11 @@ impl CoreConfig {
         check(
             b.threshold_floor.is_finite() && (0.0..256.0).contains(&b.threshold_floor),
             "background.threshold_floor",
+            "must be 0 to 255",
+        );
+        check(
+            b.stale_frames <= 255,
+            "background.stale_frames",
             "must be 0 to 255",
         );
         check(

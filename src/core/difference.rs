@@ -408,6 +408,69 @@ fn learn_background_kernel(
     }
 }
 
+/// Counts in `still`, per pixel, the frames running it has been foreground (`motion`)
+/// without moving (`moving`), and marks the `PROTECT`ed pixels still for at least
+/// `frames` as `GHOST` (rule 30 of docs/core.md; `frames` 0 marks none). A region with
+/// motion in it is protected whole, so a ghost joined to it was never learnt; a pixel
+/// foreground and still that long is background the model missed, or a target standing
+/// (which its track's box protects, painted after this).
+///
+/// The scalar reference of [`mark_stale`].
+pub fn mark_stale_reference(
+    motion: &[u8],
+    moving: &[u8],
+    still: &mut [u8],
+    protect: &mut [u8],
+    frames: u8,
+) {
+    let n = motion.len();
+    let (moving, still, protect) = (&moving[..n], &mut still[..n], &mut protect[..n]);
+    let pixels = motion.iter().zip(moving).zip(still.iter_mut().zip(protect));
+    for ((&m, &mv), (s, p)) in pixels {
+        *s = if m != 0 && mv == 0 {
+            s.saturating_add(1)
+        } else {
+            0
+        };
+        if frames > 0 && *s >= frames && *p == PROTECT {
+            *p = GHOST;
+        }
+    }
+}
+
+simd::avx2_or_reference! {
+    /// Rule 30's count and marks (see [`mark_stale_reference`]), vectorised: zipped slices,
+    /// every choice a mask (GHOST is PROTECT + 1), AVX2 when the CPU has it. Bit for bit
+    /// the reference (proptest).
+    pub fn mark_stale = mark_stale_kernel(
+        motion: &[u8],
+        moving: &[u8],
+        still: &mut [u8],
+        protect: &mut [u8],
+        frames: u8,
+    )
+}
+
+#[inline(always)]
+fn mark_stale_kernel(
+    motion: &[u8],
+    moving: &[u8],
+    still: &mut [u8],
+    protect: &mut [u8],
+    frames: u8,
+) {
+    const _: () = assert!(GHOST == PROTECT + 1);
+    // frames 0 marks nothing: no count reaches 256.
+    let (at, none) = (frames.max(1), u8::from(frames == 0));
+    let pixels = motion.iter().zip(moving).zip(still.iter_mut().zip(protect));
+    for ((&m, &mv), (s, p)) in pixels {
+        let keep = u8::from(m != 0) & u8::from(mv == 0);
+        *s = s.saturating_add(1) * keep;
+        let mark = u8::from(*s >= at) & u8::from(*p == PROTECT) & (none ^ 1);
+        *p += mark;
+    }
+}
+
 /// The background learns the whole frame at once (after a global change such as a light
 /// switch the old background is useless).
 pub fn reset_background(frame: &[u8], bg: &mut [u16]) {
@@ -469,6 +532,44 @@ mod tests {
             (sigma - expected).abs() < 0.3,
             "sigma {sigma}, expected {expected}"
         );
+    }
+
+    #[test]
+    fn foreground_still_for_long_is_marked_a_ghost() {
+        // Pixel 0 foreground and still, 1 foreground and moving, 2 background, 3 still
+        // but already a ghost, 4 still and not protected (learnt anyway).
+        let motion = [1u8, 1, 0, 1, 1];
+        let moving = [0u8, 1, 0, 0, 0];
+        let mut still = [0u8; 5];
+        let mut protect = [PROTECT, PROTECT, PROTECT, GHOST, LEARN];
+        for frame in 1..=3u8 {
+            let mut p = protect;
+            mark_stale(&motion, &moving, &mut still, &mut p, 3);
+            assert_eq!(still, [frame, 0, 0, frame, frame]);
+            let marked = if frame == 3 { GHOST } else { PROTECT };
+            assert_eq!(p, [marked, PROTECT, PROTECT, GHOST, LEARN], "frame {frame}");
+        }
+        // A pixel that moves starts its count again.
+        mark_stale(
+            &[1, 1, 0, 1, 1],
+            &[1, 0, 0, 0, 0],
+            &mut still,
+            &mut protect,
+            3,
+        );
+        assert_eq!(still, [0, 1, 0, 4, 4]);
+        assert_eq!(protect[0], PROTECT);
+        // 0 frames turns the marking off, not the count.
+        let mut p = [PROTECT; 5];
+        mark_stale(&motion, &moving, &mut still, &mut p, 0);
+        assert_eq!(p, [PROTECT; 5]);
+        assert_eq!(still, [1, 0, 0, 5, 5]);
+        // The count saturates.
+        let mut s = [254u8];
+        for _ in 0..3 {
+            mark_stale(&[1], &[0], &mut s, &mut [PROTECT], 255);
+        }
+        assert_eq!(s, [255]);
     }
 
     #[test]
@@ -549,6 +650,26 @@ mod tests {
             learn_background(cur, &moving, protect, &mut b1, rate, ghost_rate);
             learn_background_reference(cur, &moving, protect, &mut b2, rate, ghost_rate);
             proptest::prop_assert_eq!(b1, b2);
+        }
+
+        /// The vectorised stale marking is its reference, bit for bit, at every length
+        /// (counts near saturation included).
+        #[test]
+        fn vectorised_stale_marks_match_reference(
+            n in 1usize..300,
+            flags in proptest::collection::vec(0u8..3, 900),
+            counts in proptest::collection::vec(proptest::prop_oneof![0u8..=255, 250u8..=255], 300),
+            frames in 0u8..=255,
+        ) {
+            let motion: Vec<u8> = flags[..n].iter().map(|&f| u8::from(f != 0)).collect();
+            let moving: Vec<u8> = flags[300..300 + n].iter().map(|&f| u8::from(f == 1)).collect();
+            let protect = &flags[600..600 + n];
+            let (mut s1, mut s2) = (counts[..n].to_vec(), counts[..n].to_vec());
+            let (mut p1, mut p2) = (protect.to_vec(), protect.to_vec());
+            mark_stale(&motion, &moving, &mut s1, &mut p1, frames);
+            mark_stale_reference(&motion, &moving, &mut s2, &mut p2, frames);
+            proptest::prop_assert_eq!(s1, s2);
+            proptest::prop_assert_eq!(p1, p2);
         }
     }
 

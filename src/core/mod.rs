@@ -114,6 +114,8 @@ struct Buffers {
     moving: Vec<u8>,
     /// Regions' learning classes for the background (vigil mode), 0 between frames.
     protect: Vec<u8>,
+    /// Frames running each pixel has been foreground without moving (vigil mode).
+    still: Vec<u8>,
     scratch: Vec<u8>,
     background: Vec<u16>,
     background_ready: bool,
@@ -244,6 +246,11 @@ impl Core {
     /// keeps only the frames it differences, so the other mode's are stale.
     pub fn reconfigure(&mut self, config: CoreConfig, model: ClassifierModel) {
         let masks_changed = config.regions.ignore != self.config.regions.ignore;
+        // Counts kept while stale learning was off (not kept) or at another length are
+        // not this setting's.
+        if config.background.stale_frames != self.config.background.stale_frames {
+            self.buf.still.fill(0);
+        }
         if config.mode != self.config.mode
             || config.background.smooth != self.config.background.smooth
         {
@@ -413,6 +420,7 @@ impl Core {
             &mut b.motion,
             &mut b.moving,
             &mut b.protect,
+            &mut b.still,
             &mut b.scratch,
         ] {
             v.clear();
@@ -487,6 +495,7 @@ impl Core {
         };
         if !b.background_ready {
             difference::init_background(dc, &mut b.background);
+            b.still.fill(0);
             b.background_ready = true;
             b.background_frames = 1;
             b.relearnt = false;
@@ -519,6 +528,7 @@ impl Core {
                 target: None,
             });
             difference::reset_background(dc, &mut b.background);
+            b.still.fill(0);
             b.background_frames = 1;
             b.relearnt = true;
             b.motion.fill(0);
@@ -742,13 +752,18 @@ impl Core {
     /// The background learns this frame (vigil mode; Collins et al. 2000): not where
     /// pixels move, not in regions with motion in them (the whole target, not just its
     /// moving edges), not in tracked targets' boxes; ghost regions (foreground without
-    /// motion, no track on them) at once.
+    /// motion, no track on them) and foreground pixels still for `stale_frames` at once.
     fn learn_background(&mut self) {
         let b = &mut self.buf;
         // The static side of a moving region is a ghost, or a stopped target a track
         // holds (frozen, so not learnt).
         self.labeller
             .paint_static_sides(&mut b.protect, b.width, difference::GHOST);
+        // Rule 30: what has stood still in the foreground for long is a ghost too.
+        let frames = self.config.background.stale_frames.min(255) as u8;
+        if frames > 0 {
+            difference::mark_stale(&b.motion, &b.moving, &mut b.still, &mut b.protect, frames);
+        }
         b.fill_frozen(difference::PROTECT);
         difference::learn_background(
             &b.scur,

@@ -376,6 +376,12 @@ pub struct TrackingConfig {
     /// diagonals of the target's predicted centre (plus its speed and 2 px): a whole
     /// diagonal reached a walker passing the other way, whose region then won.
     pub candidate_gate: f32,
+    /// Of the candidate regions, the one whose match scores best less this weight x the
+    /// match's distance from where the velocity predicts the template, in gates, is a
+    /// person's track's best region (vigil mode; 0: the score alone; docs/core.md, rule 31). Two walkers
+    /// crossing make regions of the same look, and a template mixed with the other's
+    /// during the crossing may score best on the other's region, behind it.
+    pub prediction_weight: f32,
     /// A target without a good match for this many frames is lost.
     pub lost_after: u32,
     /// A target without motion support for this many frames is lost, so R(0) on static
@@ -494,6 +500,7 @@ impl Default for TrackingConfig {
             ncc_min: 0.5,
             search_radius: 2,
             candidate_gate: 0.7,
+            prediction_weight: 0.4,
             lost_after: 8,
             motion_support_frames: 20,
             max_still_frames: 150,
@@ -725,6 +732,11 @@ impl CoreConfig {
             t.candidate_gate.is_finite() && t.candidate_gate > 0.0,
             "tracking.candidate_gate",
             "must be above 0",
+        );
+        check(
+            t.prediction_weight.is_finite() && t.prediction_weight >= 0.0,
+            "tracking.prediction_weight",
+            "must be 0 or above",
         );
         check(
             t.lost_after >= 1,

@@ -208,6 +208,12 @@ pub fn best_match(
     } else {
         0.0
     };
+    // People only: a car's template rarely fits another car as well, and on the highway
+    // clip cars seen head-on speed up in the image as they come closer, away from their
+    // prediction.
+    let person = vigil && t.class == TargetClass::Human;
+    let weight = if person { tc.prediction_weight } else { 0.0 };
+    let mut best_key = f32::NEG_INFINITY;
     for (i, r) in regions.iter().enumerate() {
         if !near(r) || r.moving_share() < least {
             continue;
@@ -233,7 +239,9 @@ pub fn best_match(
                 inside = true;
             }
         }
-        if s > best_region.score {
+        let key = candidate_key(s, (l, tp), from, gate, weight);
+        if key > best_key {
+            best_key = key;
             best_region = Match {
                 score: s,
                 left: l,
@@ -275,6 +283,19 @@ pub fn best_match(
     } else {
         r0
     }
+}
+
+/// What a region's match at `at` (the template's top left, score `score`) is worth when
+/// a person's track chooses its best region (rule 31 of docs/core.md;
+/// `tracking.prediction_weight`):
+/// its score less `weight` x its distance from `from`, where the velocity predicts the
+/// template, in gates. Two walkers crossing at the same height make regions of the same
+/// look; on mixed-traffic seed 202 one's template, mixed with the other's during the
+/// crossing, scored 0.69 on the other's region 23 px back against its motion and won,
+/// and both tracks then followed one walker. A match the velocity predicts loses nothing.
+fn candidate_key(score: f32, at: (i32, i32), from: (i32, i32), gate: f32, weight: f32) -> f32 {
+    let (dx, dy) = ((at.0 - from.0) as f32, (at.1 - from.1) as f32);
+    score - weight * (dx * dx + dy * dy).sqrt() / gate.max(1.0)
 }
 
 /// The least speed along an axis, px per frame, at which a track leaves through a border.
@@ -1008,6 +1029,21 @@ mod tests {
 
     fn region(x0: u32, y0: u32, x1: u32, y1: u32, support: u32) -> Region {
         Region::filled(x0, y0, x1, y1, support)
+    }
+
+    #[test]
+    fn a_match_far_from_the_prediction_is_worth_less() {
+        // Mixed-traffic seed 202, frame 126: the other walker's region matched at 0.69,
+        // 23 px back from the prediction, with a gate of 23 px; say the track's own
+        // walker's region matched at 0.60, one pixel on.
+        let (from, gate) = ((128, 58), 23.0);
+        let own = candidate_key(0.60, (129, 58), from, gate, 0.4);
+        let other = candidate_key(0.69, (105, 58), from, gate, 0.4);
+        assert!(own > other, "{own} {other}");
+        assert_eq!(candidate_key(0.60, from, from, gate, 0.4), 0.60);
+        // With the weight 0 the score alone decides.
+        let other = candidate_key(0.69, (105, 58), from, gate, 0.0);
+        assert!(candidate_key(0.60, (129, 58), from, gate, 0.0) < other);
     }
 
     #[test]

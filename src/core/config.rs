@@ -378,9 +378,9 @@ pub struct TrackingConfig {
     pub candidate_gate: f32,
     /// Of the candidate regions, the one whose match scores best less this weight x the
     /// match's distance from where the velocity predicts the template, in gates, is a
-    /// person's track's best region (vigil mode; 0: the score alone; docs/core.md, rule 31). Two walkers
-    /// crossing make regions of the same look, and a template mixed with the other's
-    /// during the crossing may score best on the other's region, behind it.
+    /// person's track's best region (vigil mode; 0: the score alone; docs/core.md, rule
+    /// 31). Two walkers crossing make regions of the same look, and a template mixed with
+    /// the other's during the crossing may score best on the other's region, behind it.
     pub prediction_weight: f32,
     /// A target without a good match for this many frames is lost.
     pub lost_after: u32,

@@ -658,7 +658,10 @@ mod tests {
         fn vectorised_stale_marks_match_reference(
             n in 1usize..300,
             flags in proptest::collection::vec(0u8..3, 900),
-            counts in proptest::collection::vec(proptest::prop_oneof![0u8..=255, 250u8..=255], 300),
+            counts in proptest::collection::vec(
+                proptest::prop_oneof![0u8..=255, 250u8..=255],
+                300,
+            ),
             frames in 0u8..=255,
         ) {
             let motion: Vec<u8> = flags[..n].iter().map(|&f| u8::from(f != 0)).collect();

@@ -1144,12 +1144,12 @@ struct VoteRules {
 /// `classify.entry_vehicle_min_height` tall (rule 29 of docs/core.md): a fast car's
 /// region is ragged with its leading and trailing edges, its dispersedness far beyond the
 /// vehicle model's, yet no single person is that wide (a group walking abreast can be,
-/// and votes vehicle if ID(x) calls it clutter: docs/core.md says so). A region cut by the image border has the
-/// shape of neither class (a car half in view stands like a person) and does not vote,
-/// unless a side cut has left it too wide for a person (`classify.entry_vehicle_aspect`):
-/// the cut only narrows a region, so a car entering votes before it is wholly in view,
-/// even while ID(x) calls its odd shape clutter, unless the region is also cut at the top
-/// or bottom (a tree's crown in a corner of the view). A
+/// and votes vehicle if ID(x) calls it clutter: docs/core.md says so). A region cut by
+/// the image border has the shape of neither class (a car half in view stands like a
+/// person) and does not vote, unless a side cut has left it too wide for a person
+/// (`classify.entry_vehicle_aspect`): the cut only narrows a region, so a car entering
+/// votes before it is wholly in view, even while ID(x) calls its odd shape clutter, unless
+/// the region is also cut at the top or bottom (a tree's crown in a corner of the view). A
 /// side-cut region at least `classify.entry_person_aspect` times as tall as wide that
 /// ID(x) calls a person votes person: a walker entering is such a slice from its first
 /// columns (a car's first columns are as tall as the car but small, and ID(x) mostly

@@ -287,9 +287,8 @@ pub fn best_match(
 
 /// What a region's match at `at` (the template's top left, score `score`) is worth when
 /// a person's track chooses its best region (rule 31 of docs/core.md;
-/// `tracking.prediction_weight`):
-/// its score less `weight` x its distance from `from`, where the velocity predicts the
-/// template, in gates. Two walkers crossing at the same height make regions of the same
+/// `tracking.prediction_weight`): its score less `weight` x its distance from `from`,
+/// where the velocity predicts the template, in gates. Two walkers crossing at the same height make regions of the same
 /// look; on mixed-traffic seed 202 one's template, mixed with the other's during the
 /// crossing, scored 0.69 on the other's region 23 px back against its motion and won,
 /// and both tracks then followed one walker. A match the velocity predicts loses nothing.

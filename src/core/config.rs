@@ -283,6 +283,11 @@ pub struct ClassifyConfig {
     /// width, before it is classified: swaying foliage persists but does not go anywhere
     /// (vigil mode only; 0 disables).
     pub min_travel: f32,
+    /// A potential target whose region is cut by the left or right border, and by neither
+    /// the top nor the bottom, travels by its inner edge too: a target coming into view
+    /// grows from the border, so its centroid moves at half its pace while its inner edge
+    /// keeps it, and `min_travel` held its class back (vigil mode only).
+    pub entry_edge_travel: bool,
     /// Least straightness (distance from the start over path length, 0-1) of a potential
     /// target when it is classified: swaying foliage goes back and forth (vigil mode only).
     pub min_straightness: f32,
@@ -345,6 +350,7 @@ impl Default for ClassifyConfig {
             t_class: 4,
             gate: 0.08,
             min_travel: 0.02,
+            entry_edge_travel: true,
             min_straightness: 0.4,
             entry_vehicle_aspect: 0.75,
             wide_vehicle_aspect: 0.6,

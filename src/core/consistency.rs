@@ -53,6 +53,9 @@ pub struct Potential {
     pub shadow: (u16, u16),
     /// Frames on which its region had moving pixels (three-frame support).
     pub moving_frames: u32,
+    /// Columns `[x0, x1)` of its region when first seen: where an entering target's
+    /// inner edge started.
+    pub start_cols: (u32, u32),
 }
 
 impl Potential {
@@ -75,6 +78,7 @@ impl Potential {
             velocity: (0.0, 0.0),
             shadow: (0, 0),
             moving_frames: u32::from(region.is_moving()),
+            start_cols: (region.x0, region.x1),
         }
     }
 
@@ -83,6 +87,26 @@ impl Potential {
     /// walker beside them.
     pub fn mostly_moving(&self) -> bool {
         2 * self.moving_frames >= self.age
+    }
+
+    /// How far the inner edge of a region entering at a side of a `w` x `h` image has
+    /// moved since it was first seen (px; rule 32 of docs/core.md): the right edge of one
+    /// cut by the left border on every frame so far, the left edge of one cut by the
+    /// right. 0 for any other region, and for one also cut at the top or bottom (a car
+    /// coming down a road seen from above grows from a corner, and its travel stays the
+    /// centroid's).
+    pub fn entry_travel(&self, w: u32, h: u32) -> f32 {
+        let r = &self.region;
+        let (x0, x1) = self.start_cols;
+        if r.y0 == 0 || r.y1 >= h {
+            0.0
+        } else if r.x0 == 0 && x0 == 0 {
+            r.x1 as f32 - x1 as f32
+        } else if r.x1 >= w && x1 >= w {
+            x0 as f32 - r.x0 as f32
+        } else {
+            0.0
+        }
     }
 
     /// Distance from where it was first seen over the length of the path it took there
@@ -240,6 +264,53 @@ mod tests {
         // 0 disables.
         p.extend(region(40, 50), f, human, 2.0, 0.0, 4);
         assert_eq!((p.age, p.first_seq), (2, 3));
+    }
+
+    /// Columns `[x0, x1)`, rows `[y0, y1)`, filled.
+    fn rect(x0: u32, x1: u32, y0: u32, y1: u32) -> Region {
+        let area = (x1 - x0) * (y1 - y0);
+        Region {
+            x0,
+            y0,
+            x1,
+            y1,
+            area,
+            perimeter: 2 * (x1 - x0 + y1 - y0),
+            cx: (x0 + x1) as f32 / 2.0,
+            cy: (y0 + y1) as f32 / 2.0,
+            support: area,
+        }
+    }
+
+    #[test]
+    fn an_entering_region_travels_by_its_inner_edge() {
+        let f = Features::default();
+        let human = Some(TargetClass::Human);
+        let (w, h) = (100, 50);
+        // A walker coming in at the left border: 3, 5, 7 columns in view. Its centroid
+        // moves 2 px, its inner edge 4.
+        let mut p = Potential::new(rect(0, 3, 10, 30), f, human, 1);
+        p.extend(rect(0, 5, 10, 30), f, human, 2.0, 0.5, 2);
+        p.extend(rect(0, 7, 10, 30), f, human, 2.0, 0.5, 3);
+        assert_eq!(p.age, 3);
+        assert!((p.travel - 2.0).abs() < 1e-6);
+        assert_eq!(p.entry_travel(w, h), 4.0);
+        // At the right border: 97..100 to 93..100.
+        let mut q = Potential::new(rect(97, 100, 10, 30), f, human, 1);
+        q.extend(rect(95, 100, 10, 30), f, human, 2.0, 0.5, 2);
+        q.extend(rect(93, 100, 10, 30), f, human, 2.0, 0.5, 3);
+        assert_eq!(q.entry_travel(w, h), 4.0);
+        // Wholly in view now: the centroid's travel alone counts.
+        q.extend(rect(92, 99, 10, 30), f, human, 2.0, 0.5, 4);
+        assert_eq!(q.entry_travel(w, h), 0.0);
+        // Also cut at the top (coming down a road from a corner), or in view from its
+        // first frame and only touching the border later: 0.
+        let mut c = Potential::new(rect(0, 3, 0, 20), f, human, 1);
+        c.extend(rect(0, 7, 0, 20), f, human, 2.0, 0.5, 2);
+        assert_eq!(c.entry_travel(w, h), 0.0);
+        let mut d = Potential::new(rect(2, 8, 10, 30), f, human, 1);
+        d.extend(rect(0, 7, 10, 30), f, human, 2.0, 0.5, 2);
+        assert_eq!(d.entry_travel(w, h), 0.0);
     }
 
     #[test]

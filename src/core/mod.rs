@@ -935,6 +935,8 @@ impl Core {
         let min_travel = if vigil { cc.min_travel * w } else { 0.0 };
         let t_class = cc.t_class;
         let min_straightness = cc.min_straightness;
+        let edge_travel = vigil && cc.entry_edge_travel;
+        let (wu, hu) = (self.buf.width as u32, self.buf.height as u32);
         let max_area_change = if vigil { cc.max_area_change } else { 0.0 };
         let max_jump = if vigil { cc.max_jump } else { 0.0 };
         if vigil {
@@ -992,7 +994,14 @@ impl Core {
             // Foliage sways: it travels, but back and forth.
             let straight = !vigil || p.straightness() >= min_straightness;
             let moving = moving && straight;
-            if ready && moving && class != TargetClass::Other && p.travel >= min_travel {
+            // Rule 32: a target coming into view travels by its inner edge.
+            let entry = if edge_travel {
+                p.entry_travel(wu, hu)
+            } else {
+                0.0
+            };
+            let travel = p.travel.max(entry);
+            if ready && moving && class != TargetClass::Other && travel >= min_travel {
                 let p = self.potentials.swap_remove(k);
                 self.promote(p, class, share, seq, frame);
             } else {

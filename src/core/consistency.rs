@@ -91,7 +91,7 @@ impl Potential {
 
     /// How far the inner edge of a region entering at a side of a `w` x `h` image has
     /// moved since it was first seen (px; rule 32 of docs/core.md): the right edge of one
-    /// cut by the left border on every frame so far, the left edge of one cut by the
+    /// cut by the left border when first seen and now, the left edge of one cut so by the
     /// right. 0 for any other region, and for one also cut at the top or bottom (a car
     /// coming down a road seen from above grows from a corner, and its travel stays the
     /// centroid's).

@@ -21,15 +21,15 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// Per scene, the MOTA and IDF1 floors the core must hold (mean over the held-out seeds)
 /// while it is below the bar: the measured value less 0.03, capped at the bar (an IDF1
 /// above the bar on a scene whose MOTA is below it is held to the bar; pedestrian-crossing,
-/// car-stops, pedestrians-occlusion, illumination-drift and light-switch, over the bar on
-/// both, are held to the bar on both).
+/// car-stops, pedestrians-occlusion, behind-pole, illumination-drift and light-switch, over
+/// the bar on both, are held to the bar on both).
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
     ("car-crossing", 0.72, 0.83),
-    ("mixed-traffic", 0.67, 0.76),
+    ("mixed-traffic", 0.68, 0.76),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
-    ("behind-pole", 0.77, 0.85),
+    ("behind-pole", 0.85, 0.85),
     ("group", 0.40, 0.57),
     ("illumination-drift", 0.85, 0.85),
     ("distant-targets", 0.57, 0.65),

@@ -164,8 +164,9 @@ fn cdnet_highway_motion_image_and_vehicles() {
     println!(
         "cdnet-highway motion image: precision {precision:.3} recall {recall:.3} F-measure {f:.3}"
     );
-    // Measured F-measure 0.664, MOTA -0.000 (0.633 and -0.009 before rule 30, which
-    // learns the stale foreground behind dense traffic).
+    // Measured F-measure 0.665, MOTA 0.010 (0.664 and -0.000 with rule 22 at IoU 0.5;
+    // 0.633 and -0.009 before rule 30, which learns the stale foreground behind dense
+    // traffic).
     assert!(f > 0.64, "F-measure {f:.3}");
     hold_floor("cdnet-highway", &s, -0.05);
 }

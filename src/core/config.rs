@@ -526,7 +526,7 @@ impl Default for TrackingConfig {
             shrink_frames: 3,
             coasting_claims: true,
             reanchor_offset: 0.15,
-            slide_min_iou: 0.5,
+            slide_min_iou: 0.3,
             ghost_share: 0.33,
             part_search: true,
             part_growth: 6.0,

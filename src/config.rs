@@ -203,6 +203,18 @@ impl Config {
         }
     }
 
+    /// The keys `[core]` (`core`) leaves out take the defaults of its mode: `mode =
+    /// "paper"` alone is [`CoreConfig::paper`], not vigil mode's tuning run by the paper's
+    /// pipeline. serde fills a left-out key from `CoreConfig::default()`, which is vigil
+    /// mode's. A table `CoreConfig::from_toml_value` rejects is left as serde read it, for
+    /// `validate` to report.
+    fn with_mode_defaults(mut self, core: Option<&toml::Value>) -> Config {
+        if let Some(Ok(c)) = core.map(CoreConfig::from_toml_value) {
+            self.core = c;
+        }
+        self
+    }
+
     /// Parses and checks config text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Config, ConfigError> {
         let fail = |problems| ConfigError {
@@ -225,7 +237,11 @@ impl Config {
             .into_iter()
             .map(|(path, why)| format!("{}: {why}", path.join(".")))
             .collect();
-        match toml::Value::Table(good).try_into::<Config>() {
+        let core = good.get("core").cloned();
+        match toml::Value::Table(good)
+            .try_into::<Config>()
+            .map(|c| c.with_mode_defaults(core.as_ref()))
+        {
             Ok(config) if problems.is_empty() => {
                 problems = config.validate();
                 if problems.is_empty() {
@@ -624,6 +640,17 @@ mod tests {
             c.classifier_model().unwrap(),
             ClassifierModel::builtin_paper()
         );
+        // And the keys it leaves out take paper mode's defaults, not vigil mode's.
+        assert_eq!(c.core, CoreConfig::paper());
+        let text = "[core]\nmode = \"paper\"\n[core.classify]\nt_class = 9\n";
+        let c = Config::from_toml_str(text, "t").unwrap();
+        assert_eq!(c.core.classify.t_class, 9);
+        assert_eq!(c.core.tracking, CoreConfig::paper().tracking);
+        assert_eq!(c.core.difference, CoreConfig::paper().difference);
+        // A bad value in a paper-mode table is still reported.
+        let text = "[core]\nmode = \"paper\"\n[core.tracking]\nncc_min = 7.0\n";
+        let e = Config::from_toml_str(text, "t").unwrap_err();
+        assert!(e.to_string().contains("core.tracking.ncc_min"), "{e}");
         let c = Config::default();
         assert_eq!(c.classifier_model().unwrap(), ClassifierModel::builtin());
     }

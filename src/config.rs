@@ -203,18 +203,6 @@ impl Config {
         }
     }
 
-    /// The keys `[core]` (`core`) leaves out take the defaults of its mode: `mode =
-    /// "paper"` alone is [`CoreConfig::paper`], not vigil mode's tuning run by the paper's
-    /// pipeline. serde fills a left-out key from `CoreConfig::default()`, which is vigil
-    /// mode's. A table `CoreConfig::from_toml_value` rejects is left as serde read it, for
-    /// `validate` to report.
-    fn with_mode_defaults(mut self, core: Option<&toml::Value>) -> Config {
-        if let Some(Ok(c)) = core.map(CoreConfig::from_toml_value) {
-            self.core = c;
-        }
-        self
-    }
-
     /// Parses and checks config text; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Config, ConfigError> {
         let fail = |problems| ConfigError {
@@ -237,11 +225,11 @@ impl Config {
             .into_iter()
             .map(|(path, why)| format!("{}: {why}", path.join(".")))
             .collect();
-        let core = good.get("core").cloned();
-        match toml::Value::Table(good)
-            .try_into::<Config>()
-            .map(|c| c.with_mode_defaults(core.as_ref()))
-        {
+        // The keys `[core]` leaves out take its mode's defaults, not vigil mode's.
+        if let Some(core) = good.get_mut("core") {
+            *core = CoreConfig::with_mode_defaults(core);
+        }
+        match toml::Value::Table(good).try_into::<Config>() {
             Ok(config) if problems.is_empty() => {
                 problems = config.validate();
                 if problems.is_empty() {

@@ -1058,25 +1058,33 @@ fn overlay(base: &mut toml::Value, top: &toml::Value) {
 }
 
 impl CoreConfig {
-    /// Reads the `[core]` table: every unknown key (named by its path, e.g.
-    /// `core.tracking.alfa`), every type error and every invalid value, all at once.
-    /// Keys the table leaves out take the defaults of its mode: `mode = "paper"` alone
-    /// is [`CoreConfig::paper`], not vigil mode's tuning with the paper's differencing.
-    pub fn from_toml_value(value: &toml::Value) -> Result<Self, Vec<String>> {
-        // Both modes' defaults have every key, so the one that fills in the left-out keys
-        // also names the unknown ones.
+    /// A `[core]` table written over its mode's defaults: what it leaves out takes them
+    /// (`mode = "paper"` alone becomes [`CoreConfig::paper`]; serde alone would fill every
+    /// left-out key from `CoreConfig::default()`, vigil mode's).
+    pub fn with_mode_defaults(value: &toml::Value) -> toml::Value {
         let defaults = match value.get("mode").and_then(toml::Value::as_str) {
             Some("paper") => CoreConfig::paper(),
             _ => CoreConfig::default(),
         };
         let mut merged = toml::Value::try_from(defaults).unwrap_or(toml::Value::Boolean(false));
+        overlay(&mut merged, value);
+        merged
+    }
+
+    /// Reads the `[core]` table: every unknown key (named by its path, e.g.
+    /// `core.tracking.alfa`), every type error and every invalid value, all at once.
+    /// Keys the table leaves out take the defaults of its mode: `mode = "paper"` alone
+    /// is [`CoreConfig::paper`], not vigil mode's tuning with the paper's differencing.
+    pub fn from_toml_value(value: &toml::Value) -> Result<Self, Vec<String>> {
+        // Both modes' defaults have every key, so either names the unknown ones.
+        let reference =
+            toml::Value::try_from(CoreConfig::default()).unwrap_or(toml::Value::Boolean(false));
         let mut errs = Vec::new();
-        unknown_keys(value, &merged, "core", &mut errs);
+        unknown_keys(value, &reference, "core", &mut errs);
         if !errs.is_empty() {
             return Err(errs);
         }
-        overlay(&mut merged, value);
-        let config: CoreConfig = merged
+        let config: CoreConfig = CoreConfig::with_mode_defaults(value)
             .try_into()
             .map_err(|e: toml::de::Error| vec![format!("core: {}", e.message())])?;
         let bad: Vec<String> = config

@@ -26,7 +26,7 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
     ("car-crossing", 0.72, 0.83),
-    ("mixed-traffic", 0.68, 0.76),
+    ("mixed-traffic", 0.70, 0.77),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.85, 0.85),

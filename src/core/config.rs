@@ -166,6 +166,10 @@ pub struct RegionsConfig {
     /// ...and at most this many rows apart (at close range people are often one above
     /// the other in the image; a larger gap joined them on tud-campus).
     pub join_max_rows: u32,
+    /// ...but a region a reported walker's track holds is not joined to a taller region
+    /// under it that is no person by its shape (height over width under
+    /// `classify.entry_vehicle_aspect`): the walker stands behind a car.
+    pub join_spares_walkers: bool,
     /// Split a region into people at the dips of its vertical projection (vigil mode;
     /// Haritaoglu et al., W4, 2000): people walking side by side are one region, joined by
     /// their contact shadows and feet. Runs of columns whose foreground count is at least
@@ -253,6 +257,7 @@ impl Default for RegionsConfig {
             ignore: Vec::new(),
             join_gap: 0.25,
             join_max_rows: 6,
+            join_spares_walkers: true,
             split_dip: 0.35,
             split_tall: 0.5,
             split_min_height: 12,

@@ -33,7 +33,7 @@ use crate::frame::Frame;
 use consistency::{Potential, histogram_peak, mutual_proximity};
 use difference::BackgroundStep;
 use template::Planes;
-use track::Track;
+use track::{FBox, Track};
 
 /// Measures elapsed time for the per-stage stats. The core never reads a clock itself; the
 /// binary passes one that does, tests pass [`NoStopwatch`].
@@ -624,7 +624,17 @@ impl Core {
             let rc = &self.config.regions;
             let (gap, rows) = (rc.join_gap, rc.join_max_rows);
             if gap > 0.0 {
-                join_stacked(&mut self.regions, gap, rows);
+                // Rule 33: a walker behind a car stands on it in the image.
+                let aspect = self.config.classify.entry_vehicle_aspect;
+                let tracks = &self.tracks;
+                let walkers = || {
+                    let walker = |t: &&Track| t.reported && t.class == TargetClass::Human;
+                    tracks.iter().filter(walker).map(|t| &t.bbox)
+                };
+                let apart = |upper: &Region, lower: &Region| {
+                    rc.join_spares_walkers && walker_over_vehicle(upper, lower, walkers(), aspect)
+                };
+                join_stacked(&mut self.regions, gap, rows, apart);
             }
         }
         let b = &self.buf;
@@ -1204,8 +1214,14 @@ fn border_vote(
 /// lower region, tracked as two targets, neither with the target's box. Two regions are
 /// joined when their columns overlap by half the narrower one's width and the rows
 /// between them are at most `gap` x the joined height and `max_rows` (at least 2), or
-/// they overlap by at most a quarter of the shorter one's height.
-fn join_stacked(regions: &mut Vec<Region>, gap: f32, max_rows: u32) {
+/// they overlap by at most a quarter of the shorter one's height, unless `apart(upper,
+/// lower)` says the two are different targets.
+fn join_stacked(
+    regions: &mut Vec<Region>,
+    gap: f32,
+    max_rows: u32,
+    apart: impl Fn(&Region, &Region) -> bool,
+) {
     let mut i = 0;
     while i < regions.len() {
         let mut joined = false;
@@ -1221,6 +1237,10 @@ fn join_stacked(regions: &mut Vec<Region>, gap: f32, max_rows: u32) {
             let max_gap = (gap * (y1 - y0) as f32).min(max_rows as f32).max(2.0) as i64;
             let max_overlap = (a.height().min(b.height()) / 4) as i64;
             if between > max_gap || between < -max_overlap {
+                continue;
+            }
+            let (upper, lower) = if a.y0 <= b.y0 { (&a, &b) } else { (&b, &a) };
+            if apart(upper, lower) {
                 continue;
             }
             let area = a.area + b.area;
@@ -1244,6 +1264,29 @@ fn join_stacked(regions: &mut Vec<Region>, gap: f32, max_rows: u32) {
             i += 1;
         }
     }
+}
+
+/// A walker seen above a car, behind it, is not the car's upper part (vigil mode,
+/// `regions.join_spares_walkers`): `upper` holds the centre of a reported walker's box that
+/// does not hold `lower`'s, and `lower` is no person by its shape (its height over width
+/// under `aspect`, `classify.entry_vehicle_aspect`) and is taller than `upper`. A car
+/// passing in front of a walker farther off was joined to the walker's region, which the
+/// walker's track claimed, and the car's potential target, with no free region to match,
+/// was dropped until the two parted.
+fn walker_over_vehicle<'a>(
+    upper: &Region,
+    lower: &Region,
+    mut walkers: impl Iterator<Item = &'a FBox>,
+    aspect: f32,
+) -> bool {
+    let holds = |b: &FBox, r: &Region| {
+        let (x, y) = (r.cx - b.left, r.cy - b.top);
+        (0.0..b.width).contains(&x) && (0.0..b.height).contains(&y)
+    };
+    let vehicle_shaped = (lower.height() as f32) < aspect * lower.width() as f32;
+    vehicle_shaped
+        && lower.height() > upper.height()
+        && walkers.any(|b| holds(b, upper) && !holds(b, lower))
 }
 
 /// A region is split only into people: every piece is classified a person, and the region
@@ -1552,7 +1595,7 @@ mod tests {
             region(11, 33, 19, 60),
             region(12, 100, 18, 130),
         ];
-        join_stacked(&mut rs, 0.25, 6);
+        join_stacked(&mut rs, 0.25, 6, |_, _| false);
         assert_eq!(rs.len(), 3);
         let j = rs[0];
         assert_eq!((j.x0, j.y0, j.x1, j.y1), (10, 0, 20, 60));
@@ -1563,6 +1606,55 @@ mod tests {
         assert!((j.cy - cy).abs() < 1e-4);
         assert!(rs.iter().any(|r| r.x0 == 30));
         assert!(rs.iter().any(|r| r.y0 == 100));
+    }
+
+    #[test]
+    fn a_walker_over_a_car_is_not_joined_to_it() {
+        // A walker 14x20 at 20..34 x 40..60 and, 4 rows under it, a car 100x36.
+        let (walker, car) = (region(20, 40, 34, 60), region(10, 64, 110, 100));
+        let tracked = FBox {
+            left: 19.0,
+            top: 39.0,
+            width: 16.0,
+            height: 22.0,
+        };
+        let aspect = 0.75;
+        assert!(walker_over_vehicle(&walker, &car, [tracked].iter(), aspect));
+        let mut rs = vec![walker, car];
+        join_stacked(&mut rs, 0.25, 6, |u, l| {
+            walker_over_vehicle(u, l, [tracked].iter(), aspect)
+        });
+        assert_eq!(rs.len(), 2);
+        // No walker tracked there: one region, as rule 12 joins it.
+        join_stacked(&mut rs, 0.25, 6, |u, l| {
+            walker_over_vehicle(u, l, [].iter(), aspect)
+        });
+        assert_eq!(rs.len(), 1);
+        // A walker's own legs under its body: as tall as wide, not vehicle-shaped.
+        let legs = region(18, 64, 36, 90);
+        assert!(!walker_over_vehicle(
+            &walker,
+            &legs,
+            [tracked].iter(),
+            aspect
+        ));
+        // A wide region lower than the walker is no car in front of it (a striding
+        // walker's feet, a shadow).
+        let feet = region(14, 64, 44, 76);
+        assert!(!walker_over_vehicle(
+            &walker,
+            &feet,
+            [tracked].iter(),
+            aspect
+        ));
+        // A track whose box holds both pieces is on both: one target.
+        let both = FBox {
+            height: 70.0,
+            width: 100.0,
+            left: 10.0,
+            ..tracked
+        };
+        assert!(!walker_over_vehicle(&walker, &car, [both].iter(), aspect));
     }
 
     /// The regions of `img` after splitting by the default rule and the classifier.

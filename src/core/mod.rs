@@ -1619,7 +1619,9 @@ mod tests {
             height: 22.0,
         };
         let aspect = 0.75;
-        assert!(walker_over_vehicle(&walker, &car, [tracked].iter(), aspect));
+        let apart =
+            |lower: &Region, b: FBox| walker_over_vehicle(&walker, lower, [b].iter(), aspect);
+        assert!(apart(&car, tracked));
         let mut rs = vec![walker, car];
         join_stacked(&mut rs, 0.25, 6, |u, l| {
             walker_over_vehicle(u, l, [tracked].iter(), aspect)
@@ -1631,22 +1633,10 @@ mod tests {
         });
         assert_eq!(rs.len(), 1);
         // A walker's own legs under its body: as tall as wide, not vehicle-shaped.
-        let legs = region(18, 64, 36, 90);
-        assert!(!walker_over_vehicle(
-            &walker,
-            &legs,
-            [tracked].iter(),
-            aspect
-        ));
+        assert!(!apart(&region(18, 64, 36, 90), tracked));
         // A wide region lower than the walker is no car in front of it (a striding
         // walker's feet, a shadow).
-        let feet = region(14, 64, 44, 76);
-        assert!(!walker_over_vehicle(
-            &walker,
-            &feet,
-            [tracked].iter(),
-            aspect
-        ));
+        assert!(!apart(&region(14, 64, 44, 76), tracked));
         // A track whose box holds both pieces is on both: one target.
         let both = FBox {
             height: 70.0,
@@ -1654,7 +1644,7 @@ mod tests {
             left: 10.0,
             ..tracked
         };
-        assert!(!walker_over_vehicle(&walker, &car, [both].iter(), aspect));
+        assert!(!apart(&car, both));
     }
 
     /// The regions of `img` after splitting by the default rule and the classifier.

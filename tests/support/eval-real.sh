@@ -101,9 +101,10 @@ echo "|---|---|---|---|---|---|"
 real_rows
 
 # `vigil train` on the camera itself: cdnet-highway's first half (ground-truth frames up to
-# 1085) with the synthetic camera's seeds 1-3 of every scene (for the person class, which
-# the highway has none of) fits a model; both models then run the whole clip and are scored
-# on the second half only (frames 1086-1700), which the fit never saw.
+# 1085) with the people of the synthetic camera's seeds 1-3 of every scene (for the person
+# class, which the highway has none of; their cars are left out, so the vehicle class is
+# the camera's own) fits a model; both models then run the whole clip and are scored on
+# the second half only (frames 1086-1700), which the fit never saw.
 camera_rows() {
     [ -d "$data" ] || return 0
     local y4m=$work/cdnet-highway.y4m gt=$data/cdnet-highway/gt.txt cam=$work/camera
@@ -114,7 +115,8 @@ camera_rows() {
     for scene in $("$vigil" synth --list | awk '{print $1}'); do
         for seed in 1 2 3; do
             dir=$(synth_clip "$scene" "$seed")
-            args+=(--clip "$dir/clip.y4m" --gt "$dir/gt.txt")
+            awk -F, '$8 == 1' "$dir/gt.txt" >"$dir/gt-person.txt"
+            args+=(--clip "$dir/clip.y4m" --gt "$dir/gt-person.txt")
         done
     done
     log "fitting a model to cdnet-highway's first half"

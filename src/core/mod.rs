@@ -1279,10 +1279,7 @@ fn walker_over_vehicle<'a>(
     mut walkers: impl Iterator<Item = &'a FBox>,
     aspect: f32,
 ) -> bool {
-    let holds = |b: &FBox, r: &Region| {
-        let (x, y) = (r.cx - b.left, r.cy - b.top);
-        (0.0..b.width).contains(&x) && (0.0..b.height).contains(&y)
-    };
+    let holds = |b: &FBox, r: &Region| b.contains(r.cx, r.cy, 0.0);
     let vehicle_shaped = (lower.height() as f32) < aspect * lower.width() as f32;
     vehicle_shaped
         && lower.height() > upper.height()

@@ -62,6 +62,14 @@ impl FBox {
         (self.left + self.width / 2.0, self.top + self.height / 2.0)
     }
 
+    /// True when `(x, y)` is inside the box grown by `margin` pixels.
+    pub fn contains(&self, x: f32, y: f32, margin: f32) -> bool {
+        x >= self.left - margin
+            && x < self.left + self.width + margin
+            && y >= self.top - margin
+            && y < self.top + self.height + margin
+    }
+
     pub fn area(&self) -> f32 {
         self.width * self.height
     }
@@ -853,11 +861,7 @@ impl Track {
 
     /// True when `(x, y)` is inside the box grown by `margin` pixels.
     pub fn contains(&self, x: f32, y: f32, margin: f32) -> bool {
-        let b = &self.bbox;
-        x >= b.left - margin
-            && x < b.left + b.width + margin
-            && y >= b.top - margin
-            && y < b.top + b.height + margin
+        self.bbox.contains(x, y, margin)
     }
 
     /// True when the target has left the image (under a quarter of its box is inside).

@@ -288,6 +288,16 @@ pub struct ClassifyConfig {
     /// width, before it is classified: swaying foliage persists but does not go anywhere
     /// (vigil mode only; 0 disables).
     pub min_travel: f32,
+    /// A potential target need travel only this times the longest side of its region when
+    /// that is less than `min_travel` (but at least `min_travel_floor`): a target moves by
+    /// its own size, and a distant walker 12 px tall at half a pixel a frame was held back
+    /// for many frames by a distance set by the frame's width (vigil mode only; 0 leaves
+    /// `min_travel_floor`).
+    pub min_travel_size: f32,
+    /// The least distance, as a share of the frame width, `min_travel_size` may bring the
+    /// travel a potential target needs down to: pixel jitter does not shrink with the
+    /// target (vigil mode only; at `min_travel` or above, `min_travel` alone counts).
+    pub min_travel_floor: f32,
     /// A potential target whose region is cut by the left or right border, and by neither
     /// the top nor the bottom, travels by its inner edge too: a target coming into view
     /// grows from the border, so its centroid moves at half its pace while its inner edge
@@ -355,6 +365,8 @@ impl Default for ClassifyConfig {
             t_class: 4,
             gate: 0.08,
             min_travel: 0.02,
+            min_travel_size: 0.1,
+            min_travel_floor: 0.015,
             entry_edge_travel: true,
             min_straightness: 0.4,
             entry_vehicle_aspect: 0.75,
@@ -706,6 +718,16 @@ impl CoreConfig {
         check(
             c.min_travel.is_finite() && unit(c.min_travel),
             "classify.min_travel",
+            "must be 0 to 1 (share of the frame width)",
+        );
+        check(
+            c.min_travel_size.is_finite() && c.min_travel_size >= 0.0,
+            "classify.min_travel_size",
+            "must be 0 or more (share of the region's longest side)",
+        );
+        check(
+            c.min_travel_floor.is_finite() && unit(c.min_travel_floor),
+            "classify.min_travel_floor",
             "must be 0 to 1 (share of the frame width)",
         );
         check(

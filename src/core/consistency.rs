@@ -109,6 +109,17 @@ impl Potential {
         }
     }
 
+    /// How far it must travel before it is classified (px; rule 34 of docs/core.md):
+    /// `most`, or `size_share` x the longest side of its region if that is less, but not
+    /// less than `least`. A target moves by its own size, so a distant walker 12 px tall
+    /// at half a pixel a frame needs a third of the frames a width-based distance asks of
+    /// it; pixel jitter does not shrink with the target, hence the floor.
+    pub fn travel_needed(&self, most: f32, size_share: f32, least: f32) -> f32 {
+        let r = &self.region;
+        let side = r.width().max(r.height()) as f32;
+        most.min((size_share * side).max(least))
+    }
+
     /// Distance from where it was first seen over the length of the path it took there
     /// (1 for a straight walk; swaying foliage goes back and forth and scores low).
     pub fn straightness(&self) -> f32 {
@@ -269,6 +280,21 @@ mod tests {
     /// Columns `[x0, x1)`, rows `[y0, y1)`, filled and moving.
     fn rect(x0: u32, x1: u32, y0: u32, y1: u32) -> Region {
         Region::filled(x0, y0, x1, y1, (x1 - x0) * (y1 - y0))
+    }
+
+    #[test]
+    fn a_small_target_travels_by_its_size() {
+        let f = Features::default();
+        let p = |x1, y1| Potential::new(rect(10, x1, 10, y1), f, None, 1);
+        // 6 x 12 px: a tenth of 12 is under the floor of 5 px.
+        assert_eq!(p(16, 22).travel_needed(6.4, 0.1, 5.0), 5.0);
+        // 20 x 58 px: 5.8 px, between the floor and the most.
+        assert!((p(30, 68).travel_needed(6.4, 0.1, 5.0) - 5.8).abs() < 1e-5);
+        // 150 x 60 px, a car: the most.
+        assert_eq!(p(160, 70).travel_needed(6.4, 0.1, 5.0), 6.4);
+        // A size share of 0 leaves the floor; a floor above the most leaves the most.
+        assert_eq!(p(30, 68).travel_needed(6.4, 0.0, 5.0), 5.0);
+        assert_eq!(p(30, 68).travel_needed(6.4, 0.0, 9.0), 6.4);
     }
 
     #[test]

@@ -943,6 +943,7 @@ impl Core {
         );
         let vigil = self.config.mode == Mode::Vigil;
         let min_travel = if vigil { cc.min_travel * w } else { 0.0 };
+        let (travel_size, travel_floor) = (cc.min_travel_size, cc.min_travel_floor * w);
         let t_class = cc.t_class;
         let min_straightness = cc.min_straightness;
         let edge_travel = vigil && cc.entry_edge_travel;
@@ -1011,7 +1012,9 @@ impl Core {
                 0.0
             };
             let travel = p.travel.max(entry);
-            if ready && moving && class != TargetClass::Other && travel >= min_travel {
+            // Rule 34: a small target travels by its size.
+            let needed = p.travel_needed(min_travel, travel_size, travel_floor);
+            if ready && moving && class != TargetClass::Other && travel >= needed {
                 let p = self.potentials.swap_remove(k);
                 self.promote(p, class, share, seq, frame);
             } else {

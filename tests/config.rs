@@ -89,6 +89,9 @@ thresold = 9
 alpha = 2.0
 [core.background]
 stale_frames = 300
+[core.classify]
+min_travel_size = -1.0
+min_travel_floor = 2.0
 "#,
     )
     .unwrap();
@@ -107,6 +110,8 @@ stale_frames = 300
         "core.difference.thresold:",
         "core.tracking.alpha:",
         "core.background.stale_frames:",
+        "core.classify.min_travel_size:",
+        "core.classify.min_travel_floor:",
     ] {
         assert!(err.contains(key), "{key} not named in:\n{err}");
     }

@@ -26,13 +26,13 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
     ("car-crossing", 0.72, 0.83),
-    ("mixed-traffic", 0.70, 0.78),
+    ("mixed-traffic", 0.71, 0.78),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.85, 0.85),
     ("group", 0.41, 0.57),
     ("illumination-drift", 0.85, 0.85),
-    ("distant-targets", 0.58, 0.65),
+    ("distant-targets", 0.59, 0.65),
     ("light-switch", 0.85, 0.85),
 ];
 

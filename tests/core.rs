@@ -418,3 +418,33 @@ fn a_ghost_joined_to_motion_is_learnt_once_it_has_stood_still_long() {
     assert_eq!(ghost_motion_after(on.clone(), 20), 40 * 15);
     assert_eq!(ghost_motion_after(on, 40), 0);
 }
+
+#[test]
+fn a_track_made_while_the_clutter_map_is_young_need_not_go_far() {
+    // A slow walker entering, classified on frame `made` with the map off. With the map
+    // learning for 8 frames more, its track is tentative; once the map knows the place it
+    // needs to have gone `clutter_warmup_reach` (0.015 x 320 = 4.8 px), not the
+    // `clutter_reach` (9.6 px) of a track made where the map saw clutter.
+    let shapes = [Shape::person(-12.0, 150.0, 0.7)];
+    let mut off = CoreConfig::default();
+    off.classify.clutter_level = 0.0;
+    let (made, _) = announcements(&mut Core::new(off, shape_model()), &shapes, 100);
+    assert_eq!(made.len(), 1, "{made:?}");
+    let young = |reach: f32| {
+        let mut config = CoreConfig::default();
+        config.classify.clutter_warmup = made[0] + 8;
+        config.classify.clutter_warmup_reach = reach;
+        announcements(&mut Core::new(config, shape_model()), &shapes, 100)
+    };
+    let (new, first) = young(CoreConfig::default().classify.clutter_warmup_reach);
+    let (new_far, _) = young(CoreConfig::default().classify.clutter_reach);
+    assert_eq!((new.len(), new_far.len()), (1, 1), "{new:?} {new_far:?}");
+    assert!(new[0] >= made[0] + 8, "not before the map knows: {new:?}");
+    assert_eq!(first, Some(new[0]), "reported from its announcement on");
+    assert!(
+        new[0] + 3 <= new_far[0],
+        "announced on frame {} against {}",
+        new[0],
+        new_far[0]
+    );
+}

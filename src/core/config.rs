@@ -350,6 +350,12 @@ pub struct ClassifyConfig {
     /// Distance a tentative track must go from where it was made, as a share of the image
     /// width, before it is announced.
     pub clutter_reach: f32,
+    /// Distance, as a share of the image width, a tentative track made during
+    /// `clutter_warmup` where the young map saw no clutter must go before it is announced
+    /// (once the warm-up is over and the map still sees none there). A target in view when
+    /// the camera starts is no more likely foliage than one that comes later; its track
+    /// waited only for the map (0: none).
+    pub clutter_warmup_reach: f32,
 }
 
 impl ClassifyConfig {
@@ -380,6 +386,7 @@ impl Default for ClassifyConfig {
             clutter_half_life: 34.0,
             clutter_warmup: 15,
             clutter_reach: 0.03,
+            clutter_warmup_reach: 0.015,
         }
     }
 }
@@ -743,6 +750,11 @@ impl CoreConfig {
         check(
             c.clutter_reach.is_finite() && unit(c.clutter_reach),
             "classify.clutter_reach",
+            "must be 0 to 1 (share of the image width)",
+        );
+        check(
+            c.clutter_warmup_reach.is_finite() && unit(c.clutter_warmup_reach),
+            "classify.clutter_warmup_reach",
             "must be 0 to 1 (share of the image width)",
         );
         let t = &self.tracking;

@@ -1040,7 +1040,10 @@ impl Core {
         t.shadow = p.shadow;
         let vigil = self.config.mode == Mode::Vigil;
         if vigil {
-            t.reported = !self.in_clutter(p.region.x0, p.region.y0, p.region.x1, p.region.y1);
+            let r = &p.region;
+            t.reported = !self.in_clutter(r.x0, r.y0, r.x1, r.y1);
+            t.young_map = !t.reported
+                && self.clutter.level(r.x0, r.y0, r.x1, r.y1) < self.config.classify.clutter_level;
         }
         if vigil && self.config.background.smooth {
             let tc = &self.config.tracking;
@@ -1077,7 +1080,13 @@ impl Core {
     fn confirm(&mut self, i: usize, seq: u64) {
         let (w, h) = (self.buf.width, self.buf.height);
         let t = &self.tracks[i];
-        if t.reported || t.lost || t.reach < self.config.classify.clutter_reach * w as f32 {
+        let cc = &self.config.classify;
+        let reach = if t.young_map {
+            cc.clutter_warmup_reach.min(cc.clutter_reach)
+        } else {
+            cc.clutter_reach
+        };
+        if t.reported || t.lost || t.reach < reach * w as f32 {
             return;
         }
         let Some((x0, y0, x1, y1)) = t.pixel_box(w, h, 0) else {

@@ -132,6 +132,9 @@ pub struct Track {
     /// The target has been announced (target.new) and is reported while classified; a
     /// track born where clutter lives is tentative (not announced) until it leaves.
     pub reported: bool,
+    /// A tentative track made while the clutter map was too young to tell, where it saw
+    /// no clutter yet.
+    pub young_map: bool,
     pub lost: bool,
     /// This frame's match, between matching and updating.
     pub pending: Match,
@@ -662,6 +665,7 @@ impl Track {
             traj_next: 0,
             dup_frames: 0,
             reported: true,
+            young_map: false,
             lost: false,
             pending: Match::default(),
             report_inset: Inset::default(),

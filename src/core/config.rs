@@ -723,7 +723,7 @@ impl CoreConfig {
             "must be above 0 and at most 1 (share of the frame width)",
         );
         check(
-            c.min_travel.is_finite() && unit(c.min_travel),
+            unit(c.min_travel),
             "classify.min_travel",
             "must be 0 to 1 (share of the frame width)",
         );
@@ -733,7 +733,7 @@ impl CoreConfig {
             "must be 0 or more (share of the region's longest side)",
         );
         check(
-            c.min_travel_floor.is_finite() && unit(c.min_travel_floor),
+            unit(c.min_travel_floor),
             "classify.min_travel_floor",
             "must be 0 to 1 (share of the frame width)",
         );
@@ -748,12 +748,12 @@ impl CoreConfig {
             "must be at least 1 frame",
         );
         check(
-            c.clutter_reach.is_finite() && unit(c.clutter_reach),
+            unit(c.clutter_reach),
             "classify.clutter_reach",
             "must be 0 to 1 (share of the image width)",
         );
         check(
-            c.clutter_warmup_reach.is_finite() && unit(c.clutter_warmup_reach),
+            unit(c.clutter_warmup_reach),
             "classify.clutter_warmup_reach",
             "must be 0 to 1 (share of the image width)",
         );

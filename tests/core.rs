@@ -448,3 +448,41 @@ fn a_track_made_while_the_clutter_map_is_young_need_not_go_far() {
         new_far[0]
     );
 }
+
+#[test]
+fn a_car_coming_into_view_fast_is_classified_before_it_is_wholly_in_view() {
+    // A car 96 x 40 entering at the left at 8 px a frame (0.2 x its height a frame): cut
+    // by the border, it stands like a person until it is 54 px in. With rule 36 it votes
+    // vehicle from its growth and is announced sooner, as a vehicle, with the car's box.
+    let mut car = Shape::car(-100.0, 150.0, 8.0);
+    (car.w, car.h) = (96, 40);
+    let shapes = [car];
+    let with = |growth: f32| {
+        let mut config = CoreConfig::default();
+        // The shape model calls the car's first slices people; real cars' are clutter.
+        config.classify.clutter_level = 0.0;
+        config.classify.entry_person_aspect = 0.0;
+        config.classify.entry_vehicle_growth = growth;
+        let mut core = Core::new(config, shape_model());
+        run(&mut core, &shapes, 20)
+    };
+    let first = |frames: &[Vec<(u64, TargetClass, vigil::core::BBox)>]| {
+        frames.iter().position(|f| !f.is_empty())
+    };
+    let (fast, slow) = (with(0.1), with(0.0));
+    let (f, s) = (first(&fast).unwrap(), first(&slow).unwrap());
+    assert!(f < s, "announced on frame {f} against {s}");
+    // Before it is wholly in view (frame 13), and a vehicle from the first.
+    assert!(f < 13, "announced on frame {f}");
+    assert!(
+        fast[f..]
+            .iter()
+            .all(|t| t.len() == 1 && t[0].1 == TargetClass::Vehicle)
+    );
+    // Wholly in view, its box is the car's.
+    for (n, targets) in fast.iter().enumerate().skip(14) {
+        let (x, y) = car.position(n as u32, W, H);
+        let v = iou(targets[0].2, x, y, car.w, car.h);
+        assert!(v >= 0.7, "frame {n}: IoU {v:.2}, {:?}", targets[0].2);
+    }
+}

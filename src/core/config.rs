@@ -311,6 +311,11 @@ pub struct ClassifyConfig {
     /// only narrows a region, so one already this wide for its height is no person. Other
     /// cut regions do not vote (vigil mode only; 0 disables).
     pub entry_vehicle_aspect: f32,
+    /// Rule 36: a region entering at a side votes vehicle when its inner edge came this
+    /// many times its height inward since the last frame (0 disables).
+    pub entry_vehicle_growth: f32,
+    /// Rule 36: the least height of such a region, as a share of the frame's height.
+    pub entry_growth_min_height: f32,
     /// ...and when it is at least this share of the image height tall: a walker's feet
     /// and contact shadow, cut off from its upper body as it enters, are as wide and flat
     /// as a car (12 rows at 240; vigil mode only).
@@ -376,6 +381,8 @@ impl Default for ClassifyConfig {
             entry_edge_travel: true,
             min_straightness: 0.4,
             entry_vehicle_aspect: 0.75,
+            entry_vehicle_growth: 0.1,
+            entry_growth_min_height: 0.1,
             wide_vehicle_aspect: 0.6,
             wide_vehicle_min_area: 0.027,
             entry_vehicle_min_height: 0.05,
@@ -501,6 +508,8 @@ pub struct TrackingConfig {
     /// A human track whose template matched inside a moving region that votes person,
     /// holds the match, has no other track in it and is 2.5 to this many times the track's
     /// box takes the region's box (vigil mode; 0 disables): the piece grows to the walker.
+    /// A vehicle track that matched no region grows so, up to this many times its box,
+    /// to a moving region wider than tall that votes vehicle (rule 37).
     pub part_growth: f32,
     /// A vehicle track's template is also searched, in each candidate region shorter
     /// than it along a side, where it covers the region nearest where the velocity
@@ -801,6 +810,17 @@ impl CoreConfig {
         check(
             unit(self.classify.min_straightness),
             "classify.min_straightness",
+            "must be 0 to 1",
+        );
+        let g = self.classify.entry_vehicle_growth;
+        check(
+            g.is_finite() && (0.0..=2.0).contains(&g),
+            "classify.entry_vehicle_growth",
+            "must be 0 to 2 (share of the region's height per frame; 0 disables)",
+        );
+        check(
+            unit(self.classify.entry_growth_min_height),
+            "classify.entry_growth_min_height",
             "must be 0 to 1",
         );
         let a = self.classify.entry_vehicle_aspect;

@@ -194,6 +194,8 @@ pub struct Core {
     nearest: Vec<u32>,
     spare_targets: Vec<Target>,
     spare_templates: Vec<template::Template>,
+    /// Scratch: last frame's boxes of potential targets and tracks (rule 36).
+    last_boxes: Vec<FBox>,
     /// Scratch for the template searches of each track.
     searcher: Box<template::Searcher>,
     output: CoreOutput,
@@ -227,6 +229,7 @@ impl Core {
             nearest: Vec::new(),
             spare_targets: Vec::new(),
             spare_templates: Vec::new(),
+            last_boxes: Vec::new(),
             searcher: Box::default(),
             output: CoreOutput::default(),
         }
@@ -660,6 +663,9 @@ impl Core {
             };
             self.votes.push(vote);
         }
+        if vigil && cc.entry_vehicle_growth > 0.0 {
+            self.vote_fast_entries();
+        }
         if vigil && self.config.background.shadow_ratio < 1.0 {
             self.find_shadows();
         } else {
@@ -667,6 +673,27 @@ impl Core {
         }
         self.claims.clear();
         self.claims.resize(self.regions.len(), 0);
+    }
+
+    /// Rule 36: a region coming into view at a side votes vehicle, whatever its shape, when
+    /// its inner edge moved inward by `classify.entry_vehicle_growth` x its height or more
+    /// since the last frame (vigil mode). Its last place is the box of the potential
+    /// target or track cut by the same side over the same rows: no walker enters as fast
+    /// for its height as a car does, and a car half in view stands like a person (rule 5).
+    fn vote_fast_entries(&mut self) {
+        let cc = &self.config.classify;
+        let growth = cc.entry_vehicle_growth;
+        let size = (self.buf.width as u32, self.buf.height as u32);
+        let rows = (cc.entry_growth_min_height * size.1 as f32).ceil() as u32;
+        let potentials = self.potentials.iter().map(|p| FBox::of_region(&p.region));
+        let tracks = self.tracks.iter().filter(|t| !t.lost).map(|t| t.bbox);
+        self.last_boxes.clear();
+        self.last_boxes.extend(potentials.chain(tracks));
+        for (r, vote) in self.regions.iter().zip(self.votes.iter_mut()) {
+            if vote.is_none() && enters_fast(r, &self.last_boxes, size, growth, rows) {
+                *vote = Some(TargetClass::Vehicle);
+            }
+        }
     }
 
     /// Cuts the static foreground from the sides of moving regions (vigil mode;
@@ -827,6 +854,22 @@ impl Core {
                     votes,
                     tc.regrow_max,
                 );
+                m.regrow = m.region.is_some();
+            }
+            // Rule 37: a car's track made while the car came into view grows to the car,
+            // unless the region holds another track's centre (two cars passing).
+            let car = self.tracks[i].class == TargetClass::Vehicle;
+            let growth = tc.part_growth;
+            if vigil && car && growth > 0.0 && m.region.is_none() && m.score >= tc.ncc_min {
+                let (regions, votes) = (&self.regions, &self.votes);
+                let theirs = |r: usize| {
+                    let (x, y) = (regions[r].cx, regions[r].cy);
+                    let mut tracks = self.tracks.iter().enumerate();
+                    tracks.any(|(k, o)| k != i && o.contains(x, y, 0.0))
+                };
+                let bbox = &self.tracks[i].bbox;
+                m.region =
+                    track::vehicle_whole(&at, bbox, regions, votes, growth).filter(|&r| !theirs(r));
                 m.regrow = m.region.is_some();
             }
             if vigil && m.region.is_none() && m.score >= tc.ncc_min {
@@ -1161,6 +1204,29 @@ impl Core {
 /// `vehicle_aspect` height over width and at least `vehicle_rows` high a vehicle, at least
 /// `person_aspect` a person) and wide, large regions in view (`classify.wide_vehicle_*`;
 /// `wide_min_area` in percent of the frame, as [`Features::area`]).
+/// True when region `r`, cut by the left or right border of a `w` x `h` image and by
+/// neither the top nor the bottom, at least `rows` tall, has its inner edge `growth` x its
+/// height or more further in than one of the boxes `last` cut by the same side and
+/// sharing half its rows (rule 36).
+fn enters_fast(r: &Region, last: &[FBox], (w, h): (u32, u32), growth: f32, rows: u32) -> bool {
+    if r.y0 == 0 || r.y1 >= h || r.height() < rows {
+        return false;
+    }
+    let (x0, x1) = (r.x0 as f32, r.x1 as f32);
+    let need = growth * r.height() as f32;
+    last.iter().any(|b| {
+        let shared = (b.top + b.height).min(r.y1 as f32) - b.top.max(r.y0 as f32);
+        let inward = if r.x0 == 0 && b.left < 1.0 {
+            x1 - (b.left + b.width)
+        } else if r.x1 >= w && b.left + b.width > w as f32 - 1.0 {
+            b.left - x0
+        } else {
+            return false;
+        };
+        2.0 * shared >= r.height() as f32 && inward >= need && inward < r.width() as f32
+    })
+}
+
 struct VoteRules {
     vehicle_aspect: f32,
     vehicle_rows: u32,
@@ -1592,6 +1658,47 @@ mod tests {
         // of light 250 x 10, 3.3 % of the frame but 10 rows tall): clutter.
         assert_eq!(vote(region(100, 100, 130, 112), Other, 0.6), Some(Other));
         assert_eq!(vote(region(30, 100, 280, 110), Other, 0.6), Some(Other));
+    }
+
+    #[test]
+    fn a_region_entering_fast_for_its_height_votes_vehicle() {
+        let fbox = |x0: f32, y0: f32, x1: f32, y1: f32| FBox {
+            left: x0,
+            top: y0,
+            width: x1 - x0,
+            height: y1 - y0,
+        };
+        let fast = |r: Region, last: &[FBox]| enters_fast(&r, last, (320, 240), 0.1, 24);
+        // Car-crossing seed 201, frames 13 -> 14: the car's region 0..40 x 125..177, then
+        // 0..56 x 113..178 (16 px inward, 0.25 x its 65 rows).
+        let was = [fbox(0.0, 125.0, 40.0, 177.0)];
+        assert!(fast(region(0, 113, 56, 178), &was));
+        // A walker 65 rows tall entering at 3 px a frame (0.05 x its height) does not.
+        assert!(!fast(
+            region(0, 113, 19, 178),
+            &[fbox(0.0, 113.0, 16.0, 178.0)]
+        ));
+        // The same at the right border.
+        let right = [fbox(280.0, 125.0, 320.0, 177.0)];
+        assert!(fast(region(264, 113, 320, 178), &right));
+        // No box cut by the same side over the same rows, or none before: no vote.
+        assert!(!fast(region(0, 113, 56, 178), &right));
+        assert!(!fast(
+            region(0, 113, 56, 178),
+            &[fbox(0.0, 20.0, 40.0, 60.0)]
+        ));
+        assert!(!fast(region(0, 113, 56, 178), &[]));
+        // Cut at the top too (foliage in a corner), under 24 rows (a distant car beside
+        // a walker), or its last box further in than its inner edge: no vote.
+        assert!(!fast(region(0, 0, 56, 65), &[fbox(0.0, 0.0, 40.0, 60.0)]));
+        assert!(!fast(
+            region(0, 113, 56, 130),
+            &[fbox(0.0, 113.0, 40.0, 130.0)]
+        ));
+        assert!(!fast(
+            region(0, 113, 56, 178),
+            &[fbox(0.0, 113.0, 60.0, 178.0)]
+        ));
     }
 
     #[test]

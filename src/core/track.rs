@@ -36,7 +36,7 @@ pub struct FBox {
 }
 
 impl FBox {
-    fn of_region(r: &Region) -> Self {
+    pub fn of_region(r: &Region) -> Self {
         FBox {
             left: r.x0 as f32,
             top: r.y0 as f32,
@@ -454,6 +454,26 @@ pub fn regrowth_region(
     regions.iter().zip(votes).position(|(r, &vote)| {
         let b = FBox::of_region(r);
         r.is_moving() && vote == Some(class) && b.area() <= max_growth * peak_area && holds(&b, at)
+    })
+}
+
+/// Rule 37: the region a vehicle track whose template matched no region grows to: a
+/// moving region that votes vehicle, is wider than tall, holds the template's matched box
+/// `at` and is at most `max_growth` x the track's box `bbox`.
+pub fn vehicle_whole(
+    at: &FBox,
+    bbox: &FBox,
+    regions: &[Region],
+    votes: &[Option<TargetClass>],
+    max_growth: f32,
+) -> Option<usize> {
+    regions.iter().zip(votes).position(|(r, &vote)| {
+        let b = FBox::of_region(r);
+        r.is_moving()
+            && vote == Some(TargetClass::Vehicle)
+            && r.width() > r.height()
+            && b.area() <= max_growth * bbox.area()
+            && holds(&b, at)
     })
 }
 
@@ -1067,6 +1087,35 @@ mod tests {
         assert!(ghost.moving_share() >= least, "{least}");
         // Off, every region is.
         assert_eq!(least_moving_share(&regions, |_| true, 0.0), 0.0);
+    }
+
+    #[test]
+    fn a_vehicle_track_grows_to_the_car_it_matched_inside() {
+        use TargetClass::{Human, Vehicle};
+        // Mixed-traffic seed 202, frame 80: a car's track made while the car came into
+        // view, 48 x 39, its template matched at 146..194 inside the car's region,
+        // 58..196 x 132..179, which votes vehicle.
+        let bbox = FBox {
+            left: 146.0,
+            top: 139.0,
+            width: 48.0,
+            height: 39.0,
+        };
+        let car = region(58, 132, 196, 179, 1000);
+        let grown = |r: Region, vote, growth| {
+            vehicle_whole(&bbox, &bbox, &[r], &[Some(vote)], growth).is_some()
+        };
+        assert!(grown(car, Vehicle, 6.0));
+        // Larger than allowed (3.5 x the box), another class's, taller than wide, or
+        // not holding the match: the box stays.
+        assert!(!grown(car, Vehicle, 3.0));
+        assert!(!grown(car, Human, 6.0));
+        assert!(!grown(region(140, 60, 200, 180, 1000), Vehicle, 6.0));
+        assert!(!grown(region(58, 132, 180, 179, 1000), Vehicle, 6.0));
+        // A region without moving pixels (a ghost) is not the car.
+        let mut ghost = car;
+        ghost.support = 0;
+        assert!(!grown(ghost, Vehicle, 6.0));
     }
 
     #[test]

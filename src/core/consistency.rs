@@ -56,6 +56,8 @@ pub struct Potential {
     /// Columns `[x0, x1)` of its region when first seen: where an entering target's
     /// inner edge started.
     pub start_cols: (u32, u32),
+    /// Its region came into view fast for its height on the last frame (rule 36).
+    pub entering_fast: bool,
 }
 
 impl Potential {
@@ -79,6 +81,7 @@ impl Potential {
             shadow: (0, 0),
             moving_frames: u32::from(region.is_moving()),
             start_cols: (region.x0, region.x1),
+            entering_fast: false,
         }
     }
 

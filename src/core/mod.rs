@@ -196,6 +196,10 @@ pub struct Core {
     spare_templates: Vec<template::Template>,
     /// Scratch: last frame's boxes of potential targets and tracks (rule 36).
     last_boxes: Vec<FBox>,
+    /// Scratch: the boxes of those that came into view fast on the last frame (rule 36).
+    last_fast: Vec<FBox>,
+    /// Per region: it came into view fast for its height (rule 36).
+    fast: Vec<bool>,
     /// Scratch for the template searches of each track.
     searcher: Box<template::Searcher>,
     output: CoreOutput,
@@ -230,6 +234,8 @@ impl Core {
             spare_targets: Vec::new(),
             spare_templates: Vec::new(),
             last_boxes: Vec::new(),
+            last_fast: Vec::new(),
+            fast: Vec::new(),
             searcher: Box::default(),
             output: CoreOutput::default(),
         }
@@ -663,6 +669,8 @@ impl Core {
             };
             self.votes.push(vote);
         }
+        self.fast.clear();
+        self.fast.resize(self.regions.len(), false);
         if vigil && cc.entry_vehicle_growth > 0.0 {
             self.vote_fast_entries();
         }
@@ -677,9 +685,10 @@ impl Core {
 
     /// Rule 36: a region coming into view at a side votes vehicle, whatever its shape, when
     /// its inner edge moved inward by `classify.entry_vehicle_growth` x its height or more
-    /// since the last frame (vigil mode). Its last place is the box of the potential
-    /// target or track cut by the same side over the same rows: no walker enters as fast
-    /// for its height as a car does, and a car half in view stands like a person (rule 5).
+    /// since the last frame, and so did its last place's (vigil mode). Its last place is
+    /// the box of the potential target or track cut by the same side over the same rows:
+    /// no walker keeps entering as fast for its height as a car does, and a car half in
+    /// view stands like a person (rule 5).
     fn vote_fast_entries(&mut self) {
         let cc = &self.config.classify;
         let growth = cc.entry_vehicle_growth;
@@ -689,8 +698,20 @@ impl Core {
         let tracks = self.tracks.iter().filter(|t| !t.lost).map(|t| t.bbox);
         self.last_boxes.clear();
         self.last_boxes.extend(potentials.chain(tracks));
-        for (r, vote) in self.regions.iter().zip(self.votes.iter_mut()) {
-            if vote.is_none() && enters_fast(r, &self.last_boxes, size, growth, rows) {
+        // A walker's stride can move its box's inner edge that far in one frame; a car
+        // keeps coming: the vote needs a box that came in fast on the last frame too.
+        let fast_p = self.potentials.iter().filter(|p| p.entering_fast);
+        let fast_t = self.tracks.iter().filter(|t| !t.lost && t.entering_fast);
+        self.last_fast.clear();
+        self.last_fast.extend(
+            fast_p
+                .map(|p| FBox::of_region(&p.region))
+                .chain(fast_t.map(|t| t.bbox)),
+        );
+        let votes = self.votes.iter_mut().zip(self.fast.iter_mut());
+        for (r, (vote, fast)) in self.regions.iter().zip(votes) {
+            *fast = enters_fast(r, &self.last_boxes, size, growth, rows);
+            if vote.is_none() && *fast && enters_fast(r, &self.last_fast, size, growth, rows) {
                 *vote = Some(TargetClass::Vehicle);
             }
         }
@@ -914,6 +935,8 @@ impl Core {
             let class_of = m.region.filter(|_| !shared).and_then(|r| self.votes[r]);
             let region = m.region.map(|r| self.regions[r]);
             let ev = self.tracks[i].apply(planes, m, region, shared, class_of, &tc, vigil);
+            self.tracks[i].entering_fast =
+                m.region.filter(|_| !shared).is_some_and(|r| self.fast[r]);
             if let Some(r) = m.region.filter(|_| !shared) {
                 self.tracks[i].shadow = self.shadows[r];
             }
@@ -1012,6 +1035,7 @@ impl Core {
                     seq,
                 );
                 p.shadow = self.shadows[j];
+                p.entering_fast = self.fast[j];
                 self.claims[j] = 1;
                 self.next_potentials.push(p);
             } else if vigil {
@@ -1029,6 +1053,7 @@ impl Core {
             if self.claims[j] == 0 {
                 let mut p = Potential::new(self.regions[j], self.features[j], self.votes[j], seq);
                 p.shadow = self.shadows[j];
+                p.entering_fast = self.fast[j];
                 self.next_potentials.push(p);
             }
         }

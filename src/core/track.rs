@@ -135,6 +135,8 @@ pub struct Track {
     /// A tentative track made while the clutter map was too young to tell, where it saw
     /// no clutter yet.
     pub young_map: bool,
+    /// Its region came into view fast for its height on the last frame (rule 36).
+    pub entering_fast: bool,
     pub lost: bool,
     /// This frame's match, between matching and updating.
     pub pending: Match,
@@ -686,6 +688,7 @@ impl Track {
             dup_frames: 0,
             reported: true,
             young_map: false,
+            entering_fast: false,
             lost: false,
             pending: Match::default(),
             report_inset: Inset::default(),

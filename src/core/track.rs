@@ -453,10 +453,7 @@ pub fn regrowth_region(
     votes: &[Option<TargetClass>],
     max_growth: f32,
 ) -> Option<usize> {
-    regions.iter().zip(votes).position(|(r, &vote)| {
-        let b = FBox::of_region(r);
-        r.is_moving() && vote == Some(class) && b.area() <= max_growth * peak_area && holds(&b, at)
-    })
+    holding_region(at, class, max_growth * peak_area, regions, votes, |_| true)
 }
 
 /// Rule 37: the region a vehicle track whose template matched no region grows to: a
@@ -469,13 +466,24 @@ pub fn vehicle_whole(
     votes: &[Option<TargetClass>],
     max_growth: f32,
 ) -> Option<usize> {
+    let max_area = max_growth * bbox.area();
+    let wide = |r: &Region| r.width() > r.height();
+    holding_region(at, TargetClass::Vehicle, max_area, regions, votes, wide)
+}
+
+/// The first moving region that votes `class`, is at most `max_area`, holds `at` and is
+/// `shaped` so.
+fn holding_region(
+    at: &FBox,
+    class: TargetClass,
+    max_area: f32,
+    regions: &[Region],
+    votes: &[Option<TargetClass>],
+    shaped: impl Fn(&Region) -> bool,
+) -> Option<usize> {
     regions.iter().zip(votes).position(|(r, &vote)| {
         let b = FBox::of_region(r);
-        r.is_moving()
-            && vote == Some(TargetClass::Vehicle)
-            && r.width() > r.height()
-            && b.area() <= max_growth * bbox.area()
-            && holds(&b, at)
+        r.is_moving() && vote == Some(class) && shaped(r) && b.area() <= max_area && holds(&b, at)
     })
 }
 

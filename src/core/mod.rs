@@ -194,10 +194,9 @@ pub struct Core {
     nearest: Vec<u32>,
     spare_targets: Vec<Target>,
     spare_templates: Vec<template::Template>,
-    /// Scratch: last frame's boxes of potential targets and tracks (rule 36).
-    last_boxes: Vec<FBox>,
-    /// Scratch: the boxes of those that came into view fast on the last frame (rule 36).
-    last_fast: Vec<FBox>,
+    /// Scratch: last frame's boxes of potential targets and tracks, each with whether it
+    /// came into view fast then (rule 36).
+    last_boxes: Vec<(FBox, bool)>,
     /// Per region: it came into view fast for its height (rule 36).
     fast: Vec<bool>,
     /// Scratch for the template searches of each track.
@@ -234,7 +233,6 @@ impl Core {
             spare_targets: Vec::new(),
             spare_templates: Vec::new(),
             last_boxes: Vec::new(),
-            last_fast: Vec::new(),
             fast: Vec::new(),
             searcher: Box::default(),
             output: CoreOutput::default(),
@@ -694,24 +692,22 @@ impl Core {
         let growth = cc.entry_vehicle_growth;
         let size = (self.buf.width as u32, self.buf.height as u32);
         let rows = (cc.entry_growth_min_height * size.1 as f32).ceil() as u32;
-        let potentials = self.potentials.iter().map(|p| FBox::of_region(&p.region));
-        let tracks = self.tracks.iter().filter(|t| !t.lost).map(|t| t.bbox);
+        let potentials = self.potentials.iter();
+        let tracks = self.tracks.iter().filter(|t| !t.lost);
         self.last_boxes.clear();
-        self.last_boxes.extend(potentials.chain(tracks));
+        self.last_boxes.extend(
+            potentials
+                .map(|p| (FBox::of_region(&p.region), p.entering_fast))
+                .chain(tracks.map(|t| (t.bbox, t.entering_fast))),
+        );
+        let all = || self.last_boxes.iter().map(|(b, _)| b);
         // A walker's stride can move its box's inner edge that far in one frame; a car
         // keeps coming: the vote needs a box that came in fast on the last frame too.
-        let fast_p = self.potentials.iter().filter(|p| p.entering_fast);
-        let fast_t = self.tracks.iter().filter(|t| !t.lost && t.entering_fast);
-        self.last_fast.clear();
-        self.last_fast.extend(
-            fast_p
-                .map(|p| FBox::of_region(&p.region))
-                .chain(fast_t.map(|t| t.bbox)),
-        );
+        let fast_then = || self.last_boxes.iter().filter(|(_, f)| *f).map(|(b, _)| b);
         let votes = self.votes.iter_mut().zip(self.fast.iter_mut());
         for (r, (vote, fast)) in self.regions.iter().zip(votes) {
-            *fast = enters_fast(r, &self.last_boxes, size, growth, rows);
-            if vote.is_none() && *fast && enters_fast(r, &self.last_fast, size, growth, rows) {
+            *fast = enters_fast(r, all(), size, growth, rows);
+            if vote.is_none() && *fast && enters_fast(r, fast_then(), size, growth, rows) {
                 *vote = Some(TargetClass::Vehicle);
             }
         }
@@ -883,11 +879,7 @@ impl Core {
             let growth = tc.part_growth;
             if vigil && car && growth > 0.0 && m.region.is_none() && m.score >= tc.ncc_min {
                 let (regions, votes) = (&self.regions, &self.votes);
-                let theirs = |r: usize| {
-                    let (x, y) = (regions[r].cx, regions[r].cy);
-                    let mut tracks = self.tracks.iter().enumerate();
-                    tracks.any(|(k, o)| k != i && o.contains(x, y, 0.0))
-                };
+                let theirs = |r: usize| centred_in_another(&self.tracks, i, &regions[r]);
                 let bbox = &self.tracks[i].bbox;
                 m.region =
                     track::vehicle_whole(&at, bbox, regions, votes, growth).filter(|&r| !theirs(r));
@@ -902,11 +894,7 @@ impl Core {
                 let (class, regions, votes) = (self.tracks[i].class, &self.regions, &self.votes);
                 // Not a region centred in another track's box: after two walkers cross,
                 // each template may overlap the other's region.
-                let theirs = |r: usize| {
-                    let (x, y) = (regions[r].cx, regions[r].cy);
-                    let mut tracks = self.tracks.iter().enumerate();
-                    tracks.any(|(k, o)| k != i && o.contains(x, y, 0.0))
-                };
+                let theirs = |r: usize| centred_in_another(&self.tracks, i, &regions[r]);
                 m.region = track::slid_region(&at, class, regions, votes, tc.slide_min_iou)
                     .filter(|&r| !theirs(r));
             }
@@ -1225,21 +1213,29 @@ impl Core {
     }
 }
 
-/// The regions whose vote is not ID(x)'s own: side-cut regions (`classify.entry_*`; below
-/// `vehicle_aspect` height over width and at least `vehicle_rows` high a vehicle, at least
-/// `person_aspect` a person) and wide, large regions in view (`classify.wide_vehicle_*`;
-/// `wide_min_area` in percent of the frame, as [`Features::area`]).
+/// True when region `r`'s centre lies in the box of a track other than `tracks[i]`.
+fn centred_in_another(tracks: &[Track], i: usize, r: &Region) -> bool {
+    let mut others = tracks.iter().enumerate().filter(|&(k, _)| k != i);
+    others.any(|(_, o)| o.contains(r.cx, r.cy, 0.0))
+}
+
 /// True when region `r`, cut by the left or right border of a `w` x `h` image and by
 /// neither the top nor the bottom, at least `rows` tall, has its inner edge `growth` x its
 /// height or more further in than one of the boxes `last` cut by the same side and
 /// sharing half its rows (rule 36).
-fn enters_fast(r: &Region, last: &[FBox], (w, h): (u32, u32), growth: f32, rows: u32) -> bool {
+fn enters_fast<'a>(
+    r: &Region,
+    last: impl IntoIterator<Item = &'a FBox>,
+    (w, h): (u32, u32),
+    growth: f32,
+    rows: u32,
+) -> bool {
     if r.y0 == 0 || r.y1 >= h || r.height() < rows {
         return false;
     }
     let (x0, x1) = (r.x0 as f32, r.x1 as f32);
     let need = growth * r.height() as f32;
-    last.iter().any(|b| {
+    last.into_iter().any(|b| {
         let shared = (b.top + b.height).min(r.y1 as f32) - b.top.max(r.y0 as f32);
         let inward = if r.x0 == 0 && b.left < 1.0 {
             x1 - (b.left + b.width)
@@ -1252,6 +1248,10 @@ fn enters_fast(r: &Region, last: &[FBox], (w, h): (u32, u32), growth: f32, rows:
     })
 }
 
+/// The regions whose vote is not ID(x)'s own: side-cut regions (`classify.entry_*`; below
+/// `vehicle_aspect` height over width and at least `vehicle_rows` high a vehicle, at least
+/// `person_aspect` a person) and wide, large regions in view (`classify.wide_vehicle_*`;
+/// `wide_min_area` in percent of the frame, as [`Features::area`]).
 struct VoteRules {
     vehicle_aspect: f32,
     vehicle_rows: u32,

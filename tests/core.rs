@@ -486,3 +486,29 @@ fn a_car_coming_into_view_fast_is_classified_before_it_is_wholly_in_view() {
         assert!(v >= 0.7, "frame {n}: IoU {v:.2}, {:?}", targets[0].2);
     }
 }
+
+#[test]
+fn a_car_coming_into_view_fast_is_announced_during_the_clutter_warm_up() {
+    // The same car entering while the clutter map is still learning (a warm-up of 40
+    // frames, longer than its pass). Rule 38 announces it as soon as it is classified; the
+    // warm-up alone holds it back until it is over.
+    let mut car = Shape::car(-100.0, 150.0, 8.0);
+    (car.w, car.h) = (96, 40);
+    let shapes = [car];
+    let with = |at_once: bool| {
+        let mut config = CoreConfig::default();
+        config.classify.entry_person_aspect = 0.0;
+        config.classify.clutter_warmup = 40;
+        config.classify.warmup_entering_vehicles = at_once;
+        let mut core = Core::new(config, shape_model());
+        run(&mut core, &shapes, 30)
+    };
+    let first = |frames: &[Vec<(u64, TargetClass, vigil::core::BBox)>]| {
+        frames.iter().position(|f| !f.is_empty())
+    };
+    let (at_once, held) = (with(true), with(false));
+    let f = first(&at_once).expect("announced");
+    assert!(f < 13, "announced on frame {f}");
+    assert!(at_once[f].iter().all(|t| t.1 == TargetClass::Vehicle));
+    assert_eq!(first(&held), None, "held back by the warm-up");
+}

@@ -361,6 +361,11 @@ pub struct ClassifyConfig {
     /// the camera starts is no more likely foliage than one that comes later; its track
     /// waited only for the map (0: none).
     pub clutter_warmup_reach: f32,
+    /// A vehicle promoted during `clutter_warmup` while coming into view fast (rule 36's
+    /// evidence, two frames running) is announced at once where the young map saw no
+    /// clutter (rule 38): a crown's fragments neither vote vehicle nor grow from a side
+    /// border that fast, and a car crossing the view is gone before the warm-up ends.
+    pub warmup_entering_vehicles: bool,
 }
 
 impl ClassifyConfig {
@@ -394,6 +399,7 @@ impl Default for ClassifyConfig {
             clutter_warmup: 15,
             clutter_reach: 0.03,
             clutter_warmup_reach: 0.015,
+            warmup_entering_vehicles: true,
         }
     }
 }

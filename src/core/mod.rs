@@ -340,6 +340,11 @@ impl Core {
         self.find_regions(ran);
         let t2 = clock.now_ns();
         if ran {
+            // The clutter map ages a frame before tracks are confirmed against it, so a
+            // tentative track and a newly promoted one see the same warm-up.
+            if self.config.mode == Mode::Vigil {
+                self.clutter.decay(self.config.classify.clutter_keep());
+            }
             self.track(seq, frame);
         }
         let t3 = clock.now_ns();
@@ -1004,9 +1009,6 @@ impl Core {
         let (wu, hu) = (self.buf.width as u32, self.buf.height as u32);
         let max_area_change = if vigil { cc.max_area_change } else { 0.0 };
         let max_jump = if vigil { cc.max_jump } else { 0.0 };
-        if vigil {
-            self.clutter.decay(cc.clutter_keep());
-        }
         self.next_potentials.clear();
         // Matched potential targets persist; unmatched ones were transient and are dropped.
         for (i, p) in self.potentials.drain(..).enumerate() {
@@ -1097,7 +1099,13 @@ impl Core {
         let vigil = self.config.mode == Mode::Vigil;
         if vigil {
             let r = &p.region;
-            t.reported = !self.in_clutter(r.x0, r.y0, r.x1, r.y1);
+            let cc = &self.config.classify;
+            // Rule 38: a car coming into view fast need not wait for the warm-up.
+            let entering_car = cc.warmup_entering_vehicles
+                && class == TargetClass::Vehicle
+                && p.entering_fast
+                && self.clutter.level(r.x0, r.y0, r.x1, r.y1) < cc.clutter_level;
+            t.reported = entering_car || !self.in_clutter(r.x0, r.y0, r.x1, r.y1);
             t.young_map = !t.reported
                 && self.clutter.level(r.x0, r.y0, r.x1, r.y1) < self.config.classify.clutter_level;
         }

@@ -449,28 +449,47 @@ fn a_track_made_while_the_clutter_map_is_young_need_not_go_far() {
     );
 }
 
-#[test]
-fn a_car_coming_into_view_fast_is_classified_before_it_is_wholly_in_view() {
-    // A car 96 x 40 entering at the left at 8 px a frame (0.2 x its height a frame): cut
-    // by the border, it stands like a person until it is 54 px in. With rule 36 it votes
-    // vehicle from its growth and is announced sooner, as a vehicle, with the car's box.
+/// A car 96 x 40 entering at the left at 8 px a frame (0.2 x its height a frame).
+fn entering_car() -> Shape {
     let mut car = Shape::car(-100.0, 150.0, 8.0);
     (car.w, car.h) = (96, 40);
-    let shapes = [car];
+    car
+}
+
+/// The car's targets over `frames` frames, with `set` applied to the default config.
+fn entering_car_targets(
+    frames: u32,
+    set: impl Fn(&mut CoreConfig),
+) -> Vec<Vec<(u64, TargetClass, vigil::core::BBox)>> {
+    let mut config = CoreConfig::default();
+    config.classify.entry_person_aspect = 0.0;
+    set(&mut config);
+    let mut core = Core::new(config, shape_model());
+    run(&mut core, &[entering_car()], frames)
+}
+
+fn first_announced(frames: &[Vec<(u64, TargetClass, vigil::core::BBox)>]) -> Option<usize> {
+    frames.iter().position(|f| !f.is_empty())
+}
+
+#[test]
+fn a_car_coming_into_view_fast_is_classified_before_it_is_wholly_in_view() {
+    // Cut by the border, the car stands like a person until it is 54 px in. With rule 36
+    // it votes vehicle from its growth and is announced sooner, as a vehicle, with the
+    // car's box.
+    let car = entering_car();
     let with = |growth: f32| {
-        let mut config = CoreConfig::default();
-        // The shape model calls the car's first slices people; real cars' are clutter.
-        config.classify.clutter_level = 0.0;
-        config.classify.entry_person_aspect = 0.0;
-        config.classify.entry_vehicle_growth = growth;
-        let mut core = Core::new(config, shape_model());
-        run(&mut core, &shapes, 20)
-    };
-    let first = |frames: &[Vec<(u64, TargetClass, vigil::core::BBox)>]| {
-        frames.iter().position(|f| !f.is_empty())
+        entering_car_targets(20, |c| {
+            // The shape model calls the car's first slices people; real cars' are clutter.
+            c.classify.clutter_level = 0.0;
+            c.classify.entry_vehicle_growth = growth;
+        })
     };
     let (fast, slow) = (with(0.1), with(0.0));
-    let (f, s) = (first(&fast).unwrap(), first(&slow).unwrap());
+    let (f, s) = (
+        first_announced(&fast).unwrap(),
+        first_announced(&slow).unwrap(),
+    );
     assert!(f < s, "announced on frame {f} against {s}");
     // Before it is wholly in view (frame 13), and a vehicle from the first.
     assert!(f < 13, "announced on frame {f}");
@@ -492,23 +511,15 @@ fn a_car_coming_into_view_fast_is_announced_during_the_clutter_warm_up() {
     // The same car entering while the clutter map is still learning (a warm-up of 40
     // frames, longer than its pass). Rule 38 announces it as soon as it is classified; the
     // warm-up alone holds it back until it is over.
-    let mut car = Shape::car(-100.0, 150.0, 8.0);
-    (car.w, car.h) = (96, 40);
-    let shapes = [car];
     let with = |at_once: bool| {
-        let mut config = CoreConfig::default();
-        config.classify.entry_person_aspect = 0.0;
-        config.classify.clutter_warmup = 40;
-        config.classify.warmup_entering_vehicles = at_once;
-        let mut core = Core::new(config, shape_model());
-        run(&mut core, &shapes, 30)
-    };
-    let first = |frames: &[Vec<(u64, TargetClass, vigil::core::BBox)>]| {
-        frames.iter().position(|f| !f.is_empty())
+        entering_car_targets(30, |c| {
+            c.classify.clutter_warmup = 40;
+            c.classify.warmup_entering_vehicles = at_once;
+        })
     };
     let (at_once, held) = (with(true), with(false));
-    let f = first(&at_once).expect("announced");
+    let f = first_announced(&at_once).expect("announced");
     assert!(f < 13, "announced on frame {f}");
     assert!(at_once[f].iter().all(|t| t.1 == TargetClass::Vehicle));
-    assert_eq!(first(&held), None, "held back by the warm-up");
+    assert_eq!(first_announced(&held), None, "held back by the warm-up");
 }

@@ -528,6 +528,12 @@ pub struct TrackingConfig {
     /// the image do not score, and whatever moves at the border (a car entering) then
     /// outscores the last of them.
     pub exit_turn: f32,
+    /// A person track whose region is shorter than `1 - keep_height` times the tallest
+    /// box the track has taken from a region lately (fading as `regrow_half_life` says),
+    /// with its bottom where the track's box had its bottom, keeps its feet and that
+    /// height (rule 39; vigil mode; 0 disables): a slow, distant walker's upper body
+    /// barely changes from one frame to the next, and its region is often its legs alone.
+    pub keep_height: f32,
 }
 
 impl TrackingConfig {
@@ -571,6 +577,7 @@ impl Default for TrackingConfig {
             part_growth: 6.0,
             cover_search: true,
             exit_turn: 2.0,
+            keep_height: 0.15,
         }
     }
 }
@@ -904,6 +911,11 @@ impl CoreConfig {
             t.part_growth == 0.0 || (2.5..=100.0).contains(&t.part_growth),
             "tracking.part_growth",
             "must be 0 (off) or 2.5 to 100 (times the track's box)",
+        );
+        check(
+            unit(t.keep_height) && t.keep_height < 1.0,
+            "tracking.keep_height",
+            "must be 0 (off) to below 1 (a share of the track's height)",
         );
         check(
             t.exit_turn.is_finite() && t.exit_turn >= 0.0,

@@ -161,6 +161,9 @@ pub struct Track {
     /// with a good match (`tracking.regrow_half_life`): the size a target shrunk by a split region may grow
     /// back to (vigil mode).
     pub peak_area: f32,
+    /// The tallest box the track has taken from a motion region, fading as `peak_area`
+    /// does: the height a walker's region shrunk to its legs keeps (rule 39).
+    pub peak_height: f32,
     /// Frames running on which the track matched where it was and a region of its class
     /// stood inside the match ([`inner_region`]; vigil mode).
     pub inner_frames: u32,
@@ -179,6 +182,26 @@ fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
         left as f32 + t.width as f32 / 2.0,
         top as f32 + t.height as f32 / 2.0,
     )
+}
+
+/// Rule 39: the box `b` of a walker's region, when it is shorter than `1 - keep` times
+/// `tall` (the tallest the track has been lately) and its bottom is where `last`'s was
+/// (within a tenth of `tall`, or 2 px), grown upward to `tall`: the region is the walker's
+/// legs, its upper body too still to difference (a distant walker at half a pixel a frame),
+/// and its feet are where the walker stands. `keep` 0 leaves every box as it is.
+pub(crate) fn feet_kept(b: FBox, last: &FBox, tall: f32, keep: f32) -> FBox {
+    let bottom = b.top + b.height;
+    let feet = last.top + last.height;
+    let short = b.height < (1.0 - keep) * tall;
+    if keep > 0.0 && short && (bottom - feet).abs() <= (0.1 * tall).max(2.0) {
+        FBox {
+            top: bottom - tall,
+            height: tall,
+            ..b
+        }
+    } else {
+        b
+    }
 }
 
 /// Best match of `t`'s template (§4, Fig. 6): each candidate motion region near the target,
@@ -707,6 +730,7 @@ impl Track {
             tracked: 0,
             shadow: (0, 0),
             peak_area: bbox.area(),
+            peak_height: bbox.height,
             inner_frames: 0,
         };
         track.push_trajectory();
@@ -756,9 +780,18 @@ impl Track {
                 Crop::default()
             };
             self.peak_area *= tc.regrow_keep();
+            self.peak_height *= tc.regrow_keep();
             if let Some(b) = region_box {
                 self.peak_area = self.peak_area.max(b.area());
+                self.peak_height = self.peak_height.max(b.height);
             }
+            let region_box = region_box.map(|b| {
+                if vigil && self.class == TargetClass::Human {
+                    feet_kept(b, &self.bbox, self.peak_height, tc.keep_height)
+                } else {
+                    b
+                }
+            });
             self.bbox = match region_box {
                 Some(b) if vigil => b,
                 Some(b) => b.cropped(crop),
@@ -1082,6 +1115,41 @@ mod tests {
         // With the weight 0 the score alone decides.
         let other = candidate_key(0.69, (105, 58), from, gate, 0.0);
         assert!(candidate_key(0.60, (129, 58), from, gate, 0.0) < other);
+    }
+
+    #[test]
+    fn a_walkers_legs_keep_the_walkers_height() {
+        // Distant-targets seed 202, walker 6: a box 9 x 15 (rows 107-122), then its
+        // region only the legs, 9 x 7 at rows 115-122.
+        let last = FBox {
+            left: 165.0,
+            top: 107.0,
+            width: 9.0,
+            height: 15.0,
+        };
+        let legs = FBox {
+            left: 165.0,
+            top: 115.0,
+            width: 9.0,
+            height: 7.0,
+        };
+        let kept = feet_kept(legs, &last, 15.0, 0.2);
+        assert_eq!((kept.top, kept.height, kept.width), (107.0, 15.0, 9.0));
+        // A box only a little shorter, or off the feet (the head and torso of a walker
+        // whose legs went missing), or with the rule off, is left as it is.
+        let nearly = FBox {
+            top: 110.0,
+            height: 12.0,
+            ..legs
+        };
+        assert_eq!(feet_kept(nearly, &last, 15.0, 0.2), nearly);
+        let upper = FBox {
+            top: 107.0,
+            height: 7.0,
+            ..legs
+        };
+        assert_eq!(feet_kept(upper, &last, 15.0, 0.2), upper);
+        assert_eq!(feet_kept(legs, &last, 15.0, 0.0), legs);
     }
 
     #[test]

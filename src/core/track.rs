@@ -1121,18 +1121,8 @@ mod tests {
     fn a_walkers_legs_keep_the_walkers_height() {
         // Distant-targets seed 202, walker 6: a box 9 x 15 (rows 107-122), then its
         // region only the legs, 9 x 7 at rows 115-122.
-        let last = FBox {
-            left: 165.0,
-            top: 107.0,
-            width: 9.0,
-            height: 15.0,
-        };
-        let legs = FBox {
-            left: 165.0,
-            top: 115.0,
-            width: 9.0,
-            height: 7.0,
-        };
+        let last = fbox(165.0, 107.0, 9.0, 15.0);
+        let legs = fbox(165.0, 115.0, 9.0, 7.0);
         let kept = feet_kept(legs, &last, 15.0, 0.2);
         assert_eq!((kept.top, kept.height, kept.width), (107.0, 15.0, 9.0));
         // A box only a little shorter, or off the feet (the head and torso of a walker

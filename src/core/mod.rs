@@ -1100,14 +1100,14 @@ impl Core {
         if vigil {
             let r = &p.region;
             let cc = &self.config.classify;
+            let quiet = self.clutter.level(r.x0, r.y0, r.x1, r.y1) < cc.clutter_level;
             // Rule 38: a car coming into view fast need not wait for the warm-up.
             let entering_car = cc.warmup_entering_vehicles
                 && class == TargetClass::Vehicle
                 && p.entering_fast
-                && self.clutter.level(r.x0, r.y0, r.x1, r.y1) < cc.clutter_level;
+                && quiet;
             t.reported = entering_car || !self.in_clutter(r.x0, r.y0, r.x1, r.y1);
-            t.young_map = !t.reported
-                && self.clutter.level(r.x0, r.y0, r.x1, r.y1) < self.config.classify.clutter_level;
+            t.young_map = !t.reported && quiet;
         }
         if vigil && self.config.background.smooth {
             let tc = &self.config.tracking;

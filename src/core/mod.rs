@@ -925,12 +925,14 @@ impl Core {
             let m = self.tracks[i].pending;
             let shared = m.region.is_some_and(|r| self.claims[r] > 1);
             let planes = self.buf.planes(frame);
-            let class_of = m.region.filter(|_| !shared).and_then(|r| self.votes[r]);
+            // The matched region, when this track alone claims it: only then are its vote,
+            // its entry speed and its shadow the track's.
+            let own = m.region.filter(|_| !shared);
+            let class_of = own.and_then(|r| self.votes[r]);
             let region = m.region.map(|r| self.regions[r]);
             let ev = self.tracks[i].apply(planes, m, region, shared, class_of, &tc, vigil);
-            self.tracks[i].entering_fast =
-                m.region.filter(|_| !shared).is_some_and(|r| self.fast[r]);
-            if let Some(r) = m.region.filter(|_| !shared) {
+            self.tracks[i].entering_fast = own.is_some_and(|r| self.fast[r]);
+            if let Some(r) = own {
                 self.tracks[i].shadow = self.shadows[r];
             }
             self.confirm(i, seq);

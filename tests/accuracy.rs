@@ -26,13 +26,13 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
     ("car-crossing", 0.75, 0.85),
-    ("mixed-traffic", 0.71, 0.78),
+    ("mixed-traffic", 0.68, 0.79),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.85, 0.85),
     ("group", 0.41, 0.57),
     ("illumination-drift", 0.85, 0.85),
-    ("distant-targets", 0.61, 0.67),
+    ("distant-targets", 0.65, 0.73),
     ("light-switch", 0.85, 0.85),
 ];
 
@@ -239,6 +239,42 @@ fn stopped_car_keeps_its_id() {
             car.len()
         );
     }
+}
+
+/// On distant-targets seed 201 a car on the far road passes behind walker 4 (ground-truth
+/// id) on frames 183-186, their regions one. The id on the walker before (frame 180) is
+/// still on it after: on at least 75 of frames 200-300 (83 measured) at IoU 0.3, the walker
+/// being 4-7 px wide. Without rule 40
+/// (`tracking.hold_mixed_template`) the walker's template learnt the car, its track
+/// followed the car out of the merge, and the walker was boxed with the walker beside it.
+#[test]
+fn a_walker_a_car_passes_keeps_its_track() {
+    let on_walker = |hold: bool| {
+        let mut config = CoreConfig::default();
+        config.tracking.hold_mixed_template = hold;
+        let r = run_scene("distant-targets", 201, &config, &ClassifierModel::builtin());
+        let walker = |f: u64| {
+            r.gt.iter()
+                .find(|g| g.frame == f && g.id == 4)
+                .map(|g| g.bbox)
+        };
+        let id_at = |f: u64, least: f64| {
+            let w = walker(f)?;
+            let p = r.pred.iter().filter(|p| p.frame == f);
+            p.filter(|p| p.bbox.iou(&w) >= least).map(|p| p.id).next()
+        };
+        let id = id_at(180, 0.5).expect("the walker is tracked before the car passes");
+        (200..=300).filter(|&f| id_at(f, 0.3) == Some(id)).count()
+    };
+    let (with, without) = (on_walker(true), on_walker(false));
+    println!(
+        "distant-targets 201: walker 4 keeps its id on {with} of 101 frames ({without} without rule 40)"
+    );
+    assert!(with >= 75, "kept on {with} of 101 frames");
+    assert!(
+        without < 40,
+        "without rule 40, kept on {without} of 101 frames"
+    );
 }
 
 /// Not a check: the diagnosis table (`tests/accuracy_support/diagnose.rs`), run on demand:

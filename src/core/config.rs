@@ -534,6 +534,11 @@ pub struct TrackingConfig {
     /// height (rule 39; vigil mode; 0 disables): a slow, distant walker's upper body
     /// barely changes from one frame to the next, and its region is often its legs alone.
     pub keep_height: f32,
+    /// A track whose matched region a track of another class claims too (a car passing
+    /// a walker) does not update its template that frame (rule 40; vigil mode): the IIR
+    /// update would mix the car into the walker's template, and the walker's track would
+    /// follow the car out of the merge.
+    pub hold_mixed_template: bool,
 }
 
 impl TrackingConfig {
@@ -578,6 +583,7 @@ impl Default for TrackingConfig {
             cover_search: true,
             exit_turn: 2.0,
             keep_height: 0.15,
+            hold_mixed_template: true,
         }
     }
 }

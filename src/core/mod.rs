@@ -175,6 +175,9 @@ pub struct Core {
     votes: Vec<Option<TargetClass>>,
     /// Tracks explaining each region this frame.
     claims: Vec<u8>,
+    /// Per region, the classes of the tracks that claim it, a bit per class slot
+    /// (`consistency::class_slot`).
+    claim_classes: Vec<u8>,
     potentials: Vec<Potential>,
     next_potentials: Vec<Potential>,
     /// Where transient motion regions were dropped lately (vigil mode).
@@ -217,6 +220,7 @@ impl Core {
             classes: Vec::new(),
             votes: Vec::new(),
             claims: Vec::new(),
+            claim_classes: Vec::new(),
             potentials: Vec::new(),
             next_potentials: Vec::new(),
             clutter: clutter::ClutterMap::default(),
@@ -684,6 +688,8 @@ impl Core {
         }
         self.claims.clear();
         self.claims.resize(self.regions.len(), 0);
+        self.claim_classes.clear();
+        self.claim_classes.resize(self.regions.len(), 0);
     }
 
     /// Rule 36: a region coming into view at a side votes vehicle, whatever its shape, when
@@ -913,6 +919,7 @@ impl Core {
             });
             if let Some(r) = under {
                 self.claims[r] = self.claims[r].saturating_add(1);
+                self.claim_classes[r] |= 1 << consistency::class_slot(self.tracks[i].class);
             }
             self.tracks[i].pending = m;
             i += 1;
@@ -930,7 +937,16 @@ impl Core {
             let own = m.region.filter(|_| !shared);
             let class_of = own.and_then(|r| self.votes[r]);
             let region = m.region.map(|r| self.regions[r]);
-            let ev = self.tracks[i].apply(planes, m, region, shared, class_of, &tc, vigil);
+            // Rule 40: a region that tracks of two classes claim (a car passing a walker)
+            // is not one target's look; neither template learns it.
+            let mixed = m
+                .region
+                .is_some_and(|r| self.claim_classes[r].count_ones() > 1);
+            let claim = track::Claim {
+                shared,
+                hold_template: vigil && tc.hold_mixed_template && mixed,
+            };
+            let ev = self.tracks[i].apply(planes, m, region, claim, class_of, &tc, vigil);
             self.tracks[i].entering_fast = own.is_some_and(|r| self.fast[r]);
             if let Some(r) = own {
                 self.tracks[i].shadow = self.shadows[r];

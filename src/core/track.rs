@@ -26,6 +26,16 @@ pub struct Match {
     pub inside: bool,
 }
 
+/// Who else explains the region a track matched this frame.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Claim {
+    /// Another track claims the region too (an occlusion): its box is not this track's.
+    pub shared: bool,
+    /// A track of another class claims it (a car passing a walker): the template is not
+    /// updated (rule 40 of docs/core.md, `tracking.hold_mixed_template`).
+    pub hold_template: bool,
+}
+
 /// A box in floating-point pixels.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct FBox {
@@ -752,7 +762,7 @@ impl Track {
         p: Planes,
         m: Match,
         region: Option<Region>,
-        shared: bool,
+        claim: Claim,
         class_of: Option<TargetClass>,
         tc: &TrackingConfig,
         vigil: bool,
@@ -768,7 +778,7 @@ impl Track {
             // region rule 25 lets the track grow to votes its class too.
             let own = class_of == Some(self.class);
             let region_box = region
-                .filter(|_| !shared && (!m.inside || own))
+                .filter(|_| !claim.shared && (!m.inside || own))
                 .map(|r| FBox::of_region(&r))
                 .filter(|b| {
                     let ratio = b.area() / self.bbox.area().max(1.0);
@@ -836,7 +846,9 @@ impl Track {
                 } else {
                     Crop::default()
                 };
-                self.template.update(p, m.left, m.top, tc.alpha, crop);
+                if !claim.hold_template {
+                    self.template.update(p, m.left, m.top, tc.alpha, crop);
+                }
             }
         } else {
             self.since_good += 1;

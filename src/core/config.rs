@@ -515,7 +515,8 @@ pub struct TrackingConfig {
     /// holds the match, has no other track in it and is 2.5 to this many times the track's
     /// box takes the region's box (vigil mode; 0 disables): the piece grows to the walker.
     /// A vehicle track that matched no region grows so, up to this many times its box,
-    /// to a moving region wider than tall that votes vehicle (rule 37).
+    /// to a moving region wider than tall that votes vehicle (rule 37); one that matched
+    /// such a region, holding the match's centre and half its area, takes its box (rule 41).
     pub part_growth: f32,
     /// A vehicle track's template is also searched, in each candidate region shorter
     /// than it along a side, where it covers the region nearest where the velocity

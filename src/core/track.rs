@@ -529,14 +529,21 @@ fn holds(b: &FBox, at: &FBox) -> bool {
         && b.top + b.height >= at.top + at.height - m
 }
 
-/// Whether a human track whose template matched region `r` (its vote `vote`) at `at`
-/// takes the region's box whatever its size (rule 25 of docs/core.md;
-/// `tracking.part_growth`, 0 disables): the region is moving, votes person, stands taller
-/// than wide (a walker does; the blob a change of light leaves round a walker need not),
-/// holds the match and is [`REGION_MIN_RATIO`] to `max_growth` x the track's box `bbox`.
-/// The caller checks that no other track stands in the region. A track born on a piece of
-/// a walker (its torso, while the rest was a ghost's) and matched inside the walker's
-/// region by rule 24 otherwise reports the piece for the rest of its life.
+/// Whether a track whose template matched region `r` (its vote `vote`) at `at` takes the
+/// region's box whatever its size (`tracking.part_growth`, 0 disables): the region is
+/// moving, votes the track's class and is [`REGION_MIN_RATIO`] to `max_growth` x the
+/// track's box `bbox`. The caller checks that no other track stands in the region.
+///
+/// A person (rule 25 of docs/core.md): the region stands taller than wide (a walker does;
+/// the blob a change of light leaves round a walker need not) and holds the match. A
+/// track born on a piece of a walker (its torso, while the rest was a ghost's) and matched
+/// inside the walker's region by rule 24 otherwise reports the piece for the rest of its
+/// life.
+///
+/// A vehicle (rule 41): the region stands wider than tall, holds the match's centre and
+/// half its area. A track born as a person on a car's front while the car came into view
+/// beside a walker kept its person-sized box after its votes made it a vehicle: the car's
+/// region, lower than the box, never held it whole.
 pub fn grows_to_whole(
     at: &FBox,
     bbox: &FBox,
@@ -547,13 +554,19 @@ pub fn grows_to_whole(
 ) -> bool {
     let b = FBox::of_region(r);
     let ratio = b.area() / bbox.area().max(1.0);
-    class == TargetClass::Human
-        && vote == Some(TargetClass::Human)
-        && r.is_moving()
-        && r.height() > r.width()
-        && ratio >= REGION_MIN_RATIO
-        && ratio <= max_growth
-        && holds(&b, at)
+    let sized =
+        r.is_moving() && vote == Some(class) && (REGION_MIN_RATIO..=max_growth).contains(&ratio);
+    match class {
+        TargetClass::Human => sized && r.height() > r.width() && holds(&b, at),
+        TargetClass::Vehicle => {
+            let (cx, cy) = at.centre();
+            sized
+                && r.width() > r.height()
+                && b.contains(cx, cy, 0.0)
+                && b.overlap(at) >= 0.5 * at.area()
+        }
+        TargetClass::Other => false,
+    }
 }
 
 /// Share of the matched box's height a region inside it must span to be shrunk to: a
@@ -775,7 +788,7 @@ impl Track {
             self.since_good = 0;
             // A match the part search found inside a region of another class (a walker
             // beside a car leaving at the border) is not the region's box (rule 24). A
-            // region rule 25 lets the track grow to votes its class too.
+            // region rules 25 and 41 let the track grow to votes its class too.
             let own = class_of == Some(self.class);
             let region_box = region
                 .filter(|_| !claim.shared && (!m.inside || own))
@@ -1308,6 +1321,45 @@ mod tests {
             &region(100, 150, 148, 231, 0),
             Human,
             Some(Human),
+            6.0
+        ));
+    }
+
+    #[test]
+    fn a_cars_track_with_a_walkers_box_grows_to_the_car() {
+        use TargetClass::{Human, Vehicle};
+        // Distant-targets seed 102, frame 97: a track born as a person on a car's front,
+        // a vehicle now by its votes, its box 8 x 11 inside the car's 28 x 9 region, whose
+        // bottom is two rows above the box's: the region holds the match's centre and
+        // most of it, not the whole of it (so rule 25's test would say no).
+        let bbox = fbox(108.0, 89.0, 8.0, 11.0);
+        let grows =
+            |r: &Region, class, vote, max| grows_to_whole(&bbox, &bbox, class, r, vote, max);
+        let car = region(104, 88, 132, 97, 200);
+        assert!(grows(&car, Vehicle, Some(Vehicle), 6.0));
+        assert!(!holds(&FBox::of_region(&car), &bbox));
+        // Not while the track is a person's, nor a region that votes otherwise.
+        assert!(!grows(&car, Human, Some(Vehicle), 6.0));
+        assert!(!grows(&car, Vehicle, Some(Human), 6.0));
+        // Not past `max_growth` (2.9 x the box here), nor a region taller than wide, one
+        // that does not hold the match's centre, or one without moving pixels.
+        assert!(!grows(&car, Vehicle, Some(Vehicle), 2.5));
+        assert!(!grows(
+            &region(104, 80, 116, 100, 200),
+            Vehicle,
+            Some(Vehicle),
+            6.0
+        ));
+        assert!(!grows(
+            &region(113, 88, 141, 97, 200),
+            Vehicle,
+            Some(Vehicle),
+            6.0
+        ));
+        assert!(!grows(
+            &region(104, 88, 132, 97, 0),
+            Vehicle,
+            Some(Vehicle),
             6.0
         ));
     }

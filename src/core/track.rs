@@ -559,10 +559,9 @@ pub fn grows_to_whole(
     match class {
         TargetClass::Human => sized && r.height() > r.width() && holds(&b, at),
         TargetClass::Vehicle => {
-            let (cx, cy) = at.centre();
             sized
                 && r.width() > r.height()
-                && b.contains(cx, cy, 0.0)
+                && r.holds_point(at.centre())
                 && b.overlap(at) >= 0.5 * at.area()
         }
         TargetClass::Other => false,

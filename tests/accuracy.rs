@@ -26,7 +26,7 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
     ("car-crossing", 0.75, 0.85),
-    ("mixed-traffic", 0.68, 0.79),
+    ("mixed-traffic", 0.73, 0.81),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.85, 0.85),

@@ -540,6 +540,16 @@ pub struct TrackingConfig {
     /// update would mix the car into the walker's template, and the walker's track would
     /// follow the car out of the merge.
     pub hold_mixed_template: bool,
+    /// Two tracks of one class whose boxes are centred in one motion region no more than
+    /// `twin_max_growth` times the larger box, and that move alike, are twins on one
+    /// target; after this many frames running, the one whose box fits the region worse
+    /// is dropped (rule 42; vigil mode; 0 disables). Two walkers crossing make one
+    /// region, and the track whose template took in both can come out of the crossing on
+    /// the other walker's back: neither takes the region's box while both claim it.
+    pub twin_frames: u32,
+    /// How much larger than the larger of two twins' boxes their region's box may be
+    /// (rule 42; at least 1): two targets side by side make a region about twice a box.
+    pub twin_max_growth: f32,
 }
 
 impl TrackingConfig {
@@ -585,6 +595,8 @@ impl Default for TrackingConfig {
             exit_turn: 2.0,
             keep_height: 0.15,
             hold_mixed_template: true,
+            twin_frames: 5,
+            twin_max_growth: 1.3,
         }
     }
 }
@@ -923,6 +935,11 @@ impl CoreConfig {
             unit(t.keep_height) && t.keep_height < 1.0,
             "tracking.keep_height",
             "must be 0 (off) to below 1 (a share of the track's height)",
+        );
+        check(
+            t.twin_max_growth.is_finite() && t.twin_max_growth >= 1.0,
+            "tracking.twin_max_growth",
+            "must be at least 1 (times the larger twin's box)",
         );
         check(
             t.exit_turn.is_finite() && t.exit_turn >= 0.0,

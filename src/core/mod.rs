@@ -969,6 +969,7 @@ impl Core {
         }
         if vigil {
             track::drop_duplicates(&mut self.tracks);
+            track::drop_twins(&mut self.tracks, &self.regions, &tc);
         }
         for t in &mut self.tracks {
             if !t.lost && t.leaves(w, h) {

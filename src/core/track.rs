@@ -139,6 +139,8 @@ pub struct Track {
     traj_len: usize,
     traj_next: usize,
     dup_frames: u32,
+    /// Frames running it has been the worse-fitting of two twins (rule 42).
+    twin_count: u32,
     /// The target has been announced (target.new) and is reported while classified; a
     /// track born where clutter lives is tentative (not announced) until it leaves.
     pub reported: bool,
@@ -739,6 +741,7 @@ impl Track {
             traj_len: 0,
             traj_next: 0,
             dup_frames: 0,
+            twin_count: 0,
             reported: true,
             young_map: false,
             entering_fast: false,
@@ -1081,6 +1084,54 @@ pub fn drop_duplicates(tracks: &mut [Track]) {
     }
 }
 
+/// Rule 42 (`tracking.twin_frames`): two tracks of one class whose boxes are centred in
+/// one motion region, a region no more than `twin_max_growth` times the larger box (one
+/// target's, not two side by side), that move alike (within 1 px a frame), are twins on
+/// one target. The one whose box fits the region worse (lower IoU; the younger on a tie)
+/// is dropped once it has been so for `twin_frames` frames running. Two walkers crossing
+/// make one region; the track whose template took in both may come out of it on the other
+/// walker, where both tracks then claim one region, so neither takes the region's box and
+/// their boxes, fixed in size, overlap under [`drop_duplicates`]'s IoU.
+pub fn drop_twins(tracks: &mut [Track], regions: &[Region], tc: &TrackingConfig) {
+    if tc.twin_frames == 0 {
+        return;
+    }
+    for i in 0..tracks.len() {
+        let twin = twin_of(tracks, i, regions, tc.twin_max_growth);
+        let t = &mut tracks[i];
+        t.twin_count = if twin { t.twin_count + 1 } else { 0 };
+        if t.twin_count >= tc.twin_frames {
+            t.lost = true;
+        }
+    }
+}
+
+/// True when track `i` is the worse-fitting of two twins (rule 42, [`drop_twins`]).
+fn twin_of(tracks: &[Track], i: usize, regions: &[Region], max_growth: f32) -> bool {
+    let a = &tracks[i];
+    let Some(r) = (!a.lost)
+        .then(|| region_at(a.bbox.centre(), regions))
+        .flatten()
+    else {
+        return false;
+    };
+    let rb = FBox::of_region(&regions[r]);
+    let fits = a.bbox.iou(&rb);
+    tracks.iter().enumerate().any(|(j, b)| {
+        let alike = (a.velocity.0 - b.velocity.0).hypot(a.velocity.1 - b.velocity.1) < 1.0;
+        let one = rb.area() <= max_growth * a.bbox.area().max(b.bbox.area());
+        let other_fits = b.bbox.iou(&rb);
+        let worse = fits < other_fits || (fits == other_fits && a.id > b.id);
+        j != i
+            && !b.lost
+            && b.class == a.class
+            && alike
+            && one
+            && worse
+            && region_at(b.bbox.centre(), regions) == Some(r)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1361,6 +1412,68 @@ mod tests {
             Some(Vehicle),
             6.0
         ));
+    }
+
+    /// A track of `class` on the box of `r`, moving at `velocity`.
+    fn track_on(id: u64, class: TargetClass, r: Region, velocity: (f32, f32)) -> Track {
+        use super::super::classifier::Features;
+        let (image, motion) = (vec![0u8; 64 * 64], vec![0u8; 64 * 64]);
+        let planes = Planes {
+            image: &image,
+            motion: &motion,
+            width: 64,
+            height: 64,
+        };
+        let f = Features::of_region(&r, 64 * 64);
+        let mut p = Potential::new(r, f, Some(class), 1);
+        p.velocity = velocity;
+        let tc = TrackingConfig::default();
+        Track::new(id, class, &p, planes, &tc, false, Template::default())
+    }
+
+    #[test]
+    fn the_worse_fitting_of_two_twins_is_dropped() {
+        use TargetClass::{Human, Vehicle};
+        // Pedestrians-occlusion seed 102, frame 130: after two walkers crossed, track 1
+        // (its box 12 x 33, from the pair's region) and track 2 (13 x 27) both follow
+        // the walker in the 15 x 27 region; their boxes overlap at IoU 0.48.
+        let walker = region(108, 77, 123, 104, 150);
+        let older = track_on(1, Human, region(106, 70, 118, 103, 150), (-1.2, 0.0));
+        let younger = track_on(2, Human, region(109, 74, 122, 101, 150), (-1.0, 0.0));
+        assert!(older.bbox.iou(&younger.bbox) < 0.5);
+        let tc = TrackingConfig::default();
+        let run = |mut tracks: Vec<Track>, regions: &[Region], frames: u32| {
+            for _ in 0..frames {
+                drop_twins(&mut tracks, regions, &tc);
+            }
+            tracks.iter().map(|t| t.lost).collect::<Vec<_>>()
+        };
+        let pair = vec![older.clone(), younger.clone()];
+        // The older's box fits the region worse: it goes, after twin_frames frames.
+        assert_eq!(
+            run(pair.clone(), &[walker], tc.twin_frames - 1),
+            [false, false]
+        );
+        assert_eq!(run(pair.clone(), &[walker], tc.twin_frames), [true, false]);
+        // Not two walkers crossing (they move apart), not two side by side in a region
+        // twice a box, not tracks of two classes, and not with the rule off.
+        let mut crossing = pair.clone();
+        crossing[1].velocity = (1.0, 0.0);
+        assert_eq!(run(crossing, &[walker], 10), [false, false]);
+        let wide = region(100, 70, 130, 104, 300);
+        assert_eq!(run(pair.clone(), &[wide], 10), [false, false]);
+        let mut car = pair.clone();
+        car[0].class = Vehicle;
+        assert_eq!(run(car, &[walker], 10), [false, false]);
+        let off = TrackingConfig {
+            twin_frames: 0,
+            ..TrackingConfig::default()
+        };
+        let mut tracks = pair;
+        for _ in 0..10 {
+            drop_twins(&mut tracks, &[walker], &off);
+        }
+        assert!(tracks.iter().all(|t| !t.lost));
     }
 
     #[test]

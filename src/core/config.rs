@@ -550,6 +550,12 @@ pub struct TrackingConfig {
     /// How much larger than the larger of two twins' boxes their region's box may be
     /// (rule 42; at least 1): two targets side by side make a region about twice a box.
     pub twin_max_growth: f32,
+    /// A track whose template matched nowhere at `ncc_min` this frame takes the one moving
+    /// region that votes its class, overlaps the box its velocity predicts at this IoU or
+    /// more, and is 0.6 to 1.6 times its box, unless another track's box holds the
+    /// region's centre; its template is held that frame (rule 43; vigil mode; 0 disables).
+    /// A walker's stride changes its look faster than the template follows.
+    pub lone_region_iou: f32,
 }
 
 impl TrackingConfig {
@@ -597,6 +603,7 @@ impl Default for TrackingConfig {
             hold_mixed_template: true,
             twin_frames: 5,
             twin_max_growth: 1.3,
+            lone_region_iou: 0.5,
         }
     }
 }
@@ -935,6 +942,11 @@ impl CoreConfig {
             unit(t.keep_height) && t.keep_height < 1.0,
             "tracking.keep_height",
             "must be 0 (off) to below 1 (a share of the track's height)",
+        );
+        check(
+            unit(t.lone_region_iou),
+            "tracking.lone_region_iou",
+            "must be 0 to 1 (an IoU), 0 disables",
         );
         check(
             t.twin_max_growth.is_finite() && t.twin_max_growth >= 1.0,

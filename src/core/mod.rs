@@ -909,6 +909,15 @@ impl Core {
                 m.region = track::slid_region(&at, class, regions, votes, tc.slide_min_iou)
                     .filter(|&r| !theirs(r));
             }
+            // Rule 43: a template that matched nowhere well follows its lone region.
+            if vigil && tc.lone_region_iou > 0.0 && m.score < tc.ncc_min {
+                let t = &self.tracks[i];
+                let lone = track::lone_region(t, &self.regions, &self.votes, tc.lone_region_iou)
+                    .filter(|&r| !centred_in_another(&self.tracks, i, &self.regions[r]));
+                if let Some(r) = lone {
+                    m = track::lone_match(t, r, &self.regions[r], tc.ncc_min);
+                }
+            }
             // A track that matched where it was (R_n(0)) is still inside the region there,
             // even when that region is another target's: two walkers crossing make one
             // region, and the one that matched it must not take the pair's box as its own.

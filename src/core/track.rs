@@ -24,6 +24,10 @@ pub struct Match {
     /// its centre: the track takes the region's box only when the region votes its class
     /// (as every region [`grows_to_whole`] accepts does).
     pub inside: bool,
+    /// Not a template match: the one region where the track must be (rule 43,
+    /// [`lone_region`]), found when the template matched nowhere well. The track takes its
+    /// box; the template is neither updated nor trained from it that frame.
+    pub lone: bool,
 }
 
 /// Who else explains the region a track matched this frame.
@@ -297,6 +301,7 @@ pub fn best_match(
                 region: Some(i),
                 regrow: false,
                 inside,
+                lone: false,
             };
         }
     }
@@ -308,6 +313,7 @@ pub fn best_match(
         region: None,
         regrow: false,
         inside: false,
+        lone: false,
     };
     if vigil && speed > 0.5 {
         let (s, l, tp) = search.search(from.0, from.1, tc.search_radius);
@@ -319,6 +325,7 @@ pub fn best_match(
                 region: None,
                 regrow: false,
                 inside: false,
+                lone: false,
             };
         }
     }
@@ -459,6 +466,59 @@ pub fn off_box(at: (f32, f32), tpl: (f32, f32), b: &FBox, offset: f32) -> bool {
 /// The first region whose box holds the point `(x, y)`.
 pub fn region_at(at: (f32, f32), regions: &[Region]) -> Option<usize> {
     regions.iter().position(|r| r.holds_point(at))
+}
+
+/// How much smaller or larger than the track's box a lone region's box may be (rule 43).
+const LONE_MIN_RATIO: f32 = 0.6;
+const LONE_MAX_RATIO: f32 = 1.6;
+
+/// Rule 43 (`tracking.lone_region_iou`): the region a track whose template matched
+/// nowhere well this frame must be on. It is the one moving region that votes the track's
+/// class, overlaps the box the track's velocity predicts at IoU `min_iou` or more, and is
+/// 0.6 to 1.6 times the box; `None` when no region or more than one is. A walker with a
+/// long stride changes its look from one frame to the next more than the template's IIR
+/// update follows (light-switch seed 104: a 40 x 72 template scored 0.19-0.47 on four
+/// frames running while the walker's own region lay where the track predicted it), and the
+/// track coasted unreported and fell behind.
+pub fn lone_region(
+    t: &Track,
+    regions: &[Region],
+    votes: &[Option<TargetClass>],
+    min_iou: f32,
+) -> Option<usize> {
+    let predicted = FBox {
+        left: t.bbox.left + t.velocity.0,
+        top: t.bbox.top + t.velocity.1,
+        ..t.bbox
+    };
+    let fits = |(r, reg): &(usize, &Region)| {
+        let b = FBox::of_region(reg);
+        let ratio = b.area() / t.bbox.area().max(1.0);
+        reg.is_moving()
+            && votes[*r] == Some(t.class)
+            && b.iou(&predicted) >= min_iou
+            && (LONE_MIN_RATIO..=LONE_MAX_RATIO).contains(&ratio)
+    };
+    let mut found = regions.iter().enumerate().filter(fits);
+    match (found.next(), found.next()) {
+        (Some((r, _)), None) => Some(r),
+        _ => None,
+    }
+}
+
+/// The match a track takes on its lone region `r` (rule 43): the template centred on the
+/// region's box, scored at `score` (the least good score), so the track takes the box.
+pub fn lone_match(t: &Track, r: usize, region: &Region, score: f32) -> Match {
+    let (cx, cy) = FBox::of_region(region).centre();
+    Match {
+        score,
+        left: (cx - t.template.width as f32 / 2.0).round() as i32,
+        top: (cy - t.template.height as f32 / 2.0).round() as i32,
+        region: Some(r),
+        regrow: false,
+        inside: false,
+        lone: true,
+    }
 }
 
 /// How much smaller or larger than the track's box a matched region's box may be and
@@ -841,7 +901,8 @@ impl Track {
                 (self.bbox.width - tw).abs() > 0.2 * tw || (self.bbox.height - th).abs() > 0.2 * th;
             let at = centre_of(&self.template, m.left, m.top);
             let displaced = off_box(at, (tw, th), &self.bbox, tc.reanchor_offset);
-            if vigil && region_box.is_some() && (resized || displaced) {
+            // Rule 43: a lone region is where the target is, not what it looks like.
+            if vigil && region_box.is_some() && (resized || displaced) && !m.lone {
                 self.tpl_left = self.bbox.left as i32;
                 self.tpl_top = self.bbox.top as i32;
                 self.template.train(
@@ -861,7 +922,7 @@ impl Track {
                 } else {
                     Crop::default()
                 };
-                if !claim.hold_template {
+                if !claim.hold_template && !m.lone {
                     self.template.update(p, m.left, m.top, tc.alpha, crop);
                 }
             }
@@ -1429,6 +1490,35 @@ mod tests {
         p.velocity = velocity;
         let tc = TrackingConfig::default();
         Track::new(id, class, &p, planes, &tc, false, Template::default())
+    }
+
+    #[test]
+    fn a_track_whose_template_fails_takes_its_lone_region() {
+        use TargetClass::{Human, Vehicle};
+        // Light-switch seed 104, frame 79: the track's box 40 x 72 at (100, 138), moving
+        // 3.5 px a frame; the walker's region 42 x 71 at (108, 139).
+        let t = track_on(1, Human, region(100, 138, 140, 210, 500), (3.5, 0.0));
+        let walker = region(108, 139, 150, 210, 700);
+        let human = Some(Human);
+        assert_eq!(lone_region(&t, &[walker], &[human], 0.5), Some(0));
+        // Not a region of another class, a still one (a ghost), one too far from the
+        // prediction or of another size, nor either of two that fit.
+        assert_eq!(lone_region(&t, &[walker], &[Some(Vehicle)], 0.5), None);
+        assert_eq!(lone_region(&t, &[walker], &[None], 0.5), None);
+        let ghost = region(108, 139, 150, 210, 0);
+        assert_eq!(lone_region(&t, &[ghost], &[human], 0.5), None);
+        let far = region(130, 139, 172, 210, 700);
+        assert_eq!(lone_region(&t, &[far], &[human], 0.5), None);
+        let small = region(110, 160, 140, 210, 700);
+        assert_eq!(lone_region(&t, &[small], &[human], 0.5), None);
+        let twin = region(104, 140, 146, 211, 700);
+        assert_eq!(lone_region(&t, &[walker, twin], &[human, human], 0.5), None);
+        // The match centres the template on the region and is just good enough.
+        let m = lone_match(&t, 0, &walker, 0.5);
+        assert!(m.lone && m.region == Some(0) && m.score == 0.5);
+        let at = t.template_box(&m).centre();
+        let (cx, cy) = FBox::of_region(&walker).centre();
+        assert!((at.0 - cx).abs() <= 1.0 && (at.1 - cy).abs() <= 1.0);
     }
 
     #[test]

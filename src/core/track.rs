@@ -1130,10 +1130,9 @@ pub fn drop_duplicates(tracks: &mut [Track]) {
                 continue;
             }
             let (a, b) = (&tracks[i], &tracks[j]);
-            let dv = ((a.velocity.0 - b.velocity.0).powi(2)
-                + (a.velocity.1 - b.velocity.1).powi(2))
-            .sqrt();
-            if dv < 1.0 && (a.bbox.iou(&b.bbox) > 0.5 || (b.reported && a.bbox.inside(&b.bbox))) {
+            if moves_alike(a, b)
+                && (a.bbox.iou(&b.bbox) > 0.5 || (b.reported && a.bbox.inside(&b.bbox)))
+            {
                 dup = true;
             }
         }
@@ -1143,6 +1142,13 @@ pub fn drop_duplicates(tracks: &mut [Track]) {
             t.lost = true;
         }
     }
+}
+
+/// True when two tracks' velocities differ by under 1 px a frame: one target's pieces or
+/// twins move alike, crossing targets do not.
+fn moves_alike(a: &Track, b: &Track) -> bool {
+    let dv = ((a.velocity.0 - b.velocity.0).powi(2) + (a.velocity.1 - b.velocity.1).powi(2)).sqrt();
+    dv < 1.0
 }
 
 /// Rule 42 (`tracking.twin_frames`): two tracks of one class whose boxes are centred in
@@ -1179,14 +1185,13 @@ fn twin_of(tracks: &[Track], i: usize, regions: &[Region], max_growth: f32) -> b
     let rb = FBox::of_region(&regions[r]);
     let fits = a.bbox.iou(&rb);
     tracks.iter().enumerate().any(|(j, b)| {
-        let alike = (a.velocity.0 - b.velocity.0).hypot(a.velocity.1 - b.velocity.1) < 1.0;
         let one = rb.area() <= max_growth * a.bbox.area().max(b.bbox.area());
         let other_fits = b.bbox.iou(&rb);
         let worse = fits < other_fits || (fits == other_fits && a.id > b.id);
         j != i
             && !b.lost
             && b.class == a.class
-            && alike
+            && moves_alike(a, b)
             && one
             && worse
             && region_at(b.bbox.centre(), regions) == Some(r)
@@ -1401,39 +1406,20 @@ mod tests {
         let at = fbox(112.0, 153.0, 17.0, 45.0);
         let grows = |r: &Region, class, vote, max| grows_to_whole(&at, &bbox, class, r, vote, max);
         let walker = region(100, 150, 148, 231, 700);
-        assert!(grows(&walker, Human, Some(Human), 6.0));
+        let grows_to = |r: Region| grows(&r, Human, Some(Human), 6.0);
+        assert!(grows_to(walker));
         // Not past `max_growth`; a region near the box's size is the walker too.
         assert!(!grows(&walker, Human, Some(Human), 5.0));
-        assert!(grows(
-            &region(108, 150, 136, 200, 500),
-            Human,
-            Some(Human),
-            6.0
-        ));
+        assert!(grows_to(region(108, 150, 136, 200, 500)));
         // Not a vehicle's track, nor a region that votes otherwise or none.
         assert!(!grows(&walker, Vehicle, Some(Human), 6.0));
         assert!(!grows(&walker, Human, Some(Vehicle), 6.0));
         assert!(!grows(&walker, Human, None, 6.0));
         // Not a region wider than tall (light changing round a walker), one that does
         // not hold the match, or one that does not move.
-        assert!(!grows(
-            &region(90, 150, 160, 200, 700),
-            Human,
-            Some(Human),
-            6.0
-        ));
-        assert!(!grows(
-            &region(120, 150, 168, 231, 700),
-            Human,
-            Some(Human),
-            6.0
-        ));
-        assert!(!grows(
-            &region(100, 150, 148, 231, 0),
-            Human,
-            Some(Human),
-            6.0
-        ));
+        assert!(!grows_to(region(90, 150, 160, 200, 700)));
+        assert!(!grows_to(region(120, 150, 168, 231, 700)));
+        assert!(!grows_to(region(100, 150, 148, 231, 0)));
     }
 
     #[test]
@@ -1447,7 +1433,8 @@ mod tests {
         let grows =
             |r: &Region, class, vote, max| grows_to_whole(&bbox, &bbox, class, r, vote, max);
         let car = region(104, 88, 132, 97, 200);
-        assert!(grows(&car, Vehicle, Some(Vehicle), 6.0));
+        let grows_to = |r: Region| grows(&r, Vehicle, Some(Vehicle), 6.0);
+        assert!(grows_to(car));
         assert!(!holds(&FBox::of_region(&car), &bbox));
         // Not while the track is a person's, nor a region that votes otherwise.
         assert!(!grows(&car, Human, Some(Vehicle), 6.0));
@@ -1455,24 +1442,9 @@ mod tests {
         // Not past `max_growth` (2.9 x the box here), nor a region taller than wide, one
         // that does not hold the match's centre, or one without moving pixels.
         assert!(!grows(&car, Vehicle, Some(Vehicle), 2.5));
-        assert!(!grows(
-            &region(104, 80, 116, 100, 200),
-            Vehicle,
-            Some(Vehicle),
-            6.0
-        ));
-        assert!(!grows(
-            &region(113, 88, 141, 97, 200),
-            Vehicle,
-            Some(Vehicle),
-            6.0
-        ));
-        assert!(!grows(
-            &region(104, 88, 132, 97, 0),
-            Vehicle,
-            Some(Vehicle),
-            6.0
-        ));
+        assert!(!grows_to(region(104, 80, 116, 100, 200)));
+        assert!(!grows_to(region(113, 88, 141, 97, 200)));
+        assert!(!grows_to(region(104, 88, 132, 97, 0)));
     }
 
     /// A track of `class` on the box of `r`, moving at `velocity`.
@@ -1532,12 +1504,13 @@ mod tests {
         let younger = track_on(2, Human, region(109, 74, 122, 101, 150), (-1.0, 0.0));
         assert!(older.bbox.iou(&younger.bbox) < 0.5);
         let tc = TrackingConfig::default();
-        let run = |mut tracks: Vec<Track>, regions: &[Region], frames: u32| {
+        let run_with = |tc: &TrackingConfig, mut tracks: Vec<Track>, regions: &[Region], frames| {
             for _ in 0..frames {
-                drop_twins(&mut tracks, regions, &tc);
+                drop_twins(&mut tracks, regions, tc);
             }
             tracks.iter().map(|t| t.lost).collect::<Vec<_>>()
         };
+        let run = |tracks, regions: &[Region], frames| run_with(&tc, tracks, regions, frames);
         let pair = vec![older.clone(), younger.clone()];
         // The older's box fits the region worse: it goes, after twin_frames frames.
         assert_eq!(
@@ -1559,11 +1532,7 @@ mod tests {
             twin_frames: 0,
             ..TrackingConfig::default()
         };
-        let mut tracks = pair;
-        for _ in 0..10 {
-            drop_twins(&mut tracks, &[walker], &off);
-        }
-        assert!(tracks.iter().all(|t| !t.lost));
+        assert_eq!(run_with(&off, pair, &[walker], 10), [false, false]);
     }
 
     #[test]

@@ -25,7 +25,7 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// the bar on both, are held to the bar on both).
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
-    ("car-crossing", 0.75, 0.85),
+    ("car-crossing", 0.79, 0.85),
     ("mixed-traffic", 0.73, 0.81),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),

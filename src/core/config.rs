@@ -337,6 +337,11 @@ pub struct ClassifyConfig {
     /// from one frame to the next is another object now (two merged, or one split off):
     /// its class histogram, age and travel start again (vigil mode only; 0 disables).
     pub max_area_change: f32,
+    /// Rule 44: a potential target coming into view (its region cut by one image border
+    /// now and on the last frame, and larger now) keeps its history however fast its
+    /// region grows: a car's nose 9 px into view doubles its area every frame, and
+    /// restarting it there held its class back by a frame or two (vigil mode only).
+    pub entering_keeps_history: bool,
     /// A potential target whose region's centroid moves further in a frame than this many
     /// times the larger side of its boxes (then and now) is another object: its history
     /// starts again (vigil mode only; 0 disables).
@@ -393,6 +398,7 @@ impl Default for ClassifyConfig {
             entry_vehicle_min_height: 0.05,
             entry_person_aspect: 2.0,
             max_area_change: 2.0,
+            entering_keeps_history: true,
             max_jump: 0.5,
             clutter_level: 2.0,
             clutter_half_life: 34.0,

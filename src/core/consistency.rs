@@ -176,6 +176,17 @@ impl Potential {
     }
 }
 
+/// True when `prev` and `cur` are both cut by one image border of a `width` x `height`
+/// frame and `cur` is the larger: a target coming into view through that border, whose
+/// region grows by what crossed it however fast that is (rule 44 of docs/core.md).
+pub fn comes_into_view(prev: &Region, cur: &Region, width: u32, height: u32) -> bool {
+    let one_border = (prev.x0 == 0 && cur.x0 == 0)
+        || (prev.y0 == 0 && cur.y0 == 0)
+        || (prev.x1 == width && cur.x1 == width)
+        || (prev.y1 == height && cur.y1 == height);
+    one_border && cur.area > prev.area
+}
+
 /// The mutual proximity rule: previous point `i` and current point `j` match when each is
 /// the other's nearest and they are closer than `gate[j]`. `matches[i]` is the index of
 /// `i`'s current match or `u32::MAX`; `nearest` is scratch.
@@ -278,6 +289,39 @@ mod tests {
         // 0 disables.
         p.extend(region(40, 50), f, human, 2.0, 0.0, 4);
         assert_eq!((p.age, p.first_seq), (2, 3));
+    }
+
+    #[test]
+    fn a_region_growing_through_a_border_comes_into_view() {
+        // Car-crossing seed 201, frames 11-12: the car's nose at the left border, 9 x 29 px,
+        // then 25 x 32 (its region's area 182 -> 670 px, 3.7 times).
+        let at = |x0, y0, x1, y1| Region::filled(x0, y0, x1, y1, 0);
+        let (nose, more) = (at(0, 144, 9, 173), at(0, 144, 25, 176));
+        assert!(comes_into_view(&nose, &more, 320, 240));
+        // Shrinking at the border is leaving, not entering.
+        assert!(!comes_into_view(&more, &nose, 320, 240));
+        // Off the border now, or cut by another border than before: not entering there.
+        assert!(!comes_into_view(&nose, &at(2, 144, 27, 176), 320, 240));
+        assert!(!comes_into_view(&nose, &at(295, 144, 320, 176), 320, 240));
+        // The same at the other three borders.
+        assert!(comes_into_view(
+            &at(300, 100, 320, 120),
+            &at(280, 100, 320, 122),
+            320,
+            240
+        ));
+        assert!(comes_into_view(
+            &at(100, 0, 110, 9),
+            &at(100, 0, 112, 30),
+            320,
+            240
+        ));
+        assert!(comes_into_view(
+            &at(100, 230, 110, 240),
+            &at(100, 210, 112, 240),
+            320,
+            240
+        ));
     }
 
     /// Columns `[x0, x1)`, rows `[y0, y1)`, filled and moving.

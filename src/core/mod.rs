@@ -30,7 +30,7 @@ pub use regions::Region;
 pub use types::*;
 
 use crate::frame::Frame;
-use consistency::{Potential, histogram_peak, mutual_proximity};
+use consistency::{Potential, comes_into_view, histogram_peak, mutual_proximity};
 use difference::BackgroundStep;
 use template::Planes;
 use track::{FBox, Track};
@@ -1037,6 +1037,7 @@ impl Core {
         let (wu, hu) = (self.buf.width as u32, self.buf.height as u32);
         let max_area_change = if vigil { cc.max_area_change } else { 0.0 };
         let max_jump = if vigil { cc.max_jump } else { 0.0 };
+        let entering_keeps = vigil && cc.entering_keeps_history;
         self.next_potentials.clear();
         // Matched potential targets persist; unmatched ones were transient and are dropped.
         for (i, p) in self.potentials.drain(..).enumerate() {
@@ -1044,11 +1045,13 @@ impl Core {
             if j != u32::MAX {
                 let j = j as usize;
                 let mut p = p;
+                let entering =
+                    entering_keeps && comes_into_view(&p.region, &self.regions[j], wu, hu);
                 p.extend(
                     self.regions[j],
                     self.features[j],
                     self.votes[j],
-                    max_area_change,
+                    if entering { 0.0 } else { max_area_change },
                     max_jump,
                     seq,
                 );

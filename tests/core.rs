@@ -354,10 +354,11 @@ fn a_target_classified_before_the_clutter_map_knows_the_scene_is_tentative() {
     assert!(new[0] < 20, "announced on frame {}", new[0]);
     assert_eq!(first, Some(new[0]));
     // The map learns for 40 frames: the walker, classified long before, is tentative
-    // (neither announced nor reported) until then.
+    // (neither announced nor reported) until then, when rule 45 is off.
     let mut config = CoreConfig::default();
     config.classify.clutter_warmup = 40;
-    let mut core = Core::new(config, shape_model());
+    config.classify.warmup_steady_steps = 0;
+    let mut core = Core::new(config.clone(), shape_model());
     let (new, first_late) = announcements(&mut core, &shapes, 60);
     assert_eq!(new.len(), 1, "one announcement: {new:?}");
     assert!((38..=45).contains(&new[0]), "announced on frame {}", new[0]);
@@ -367,6 +368,15 @@ fn a_target_classified_before_the_clutter_map_knows_the_scene_is_tentative() {
         "reported from its announcement on"
     );
     assert!(first.is_some_and(|f| f < new[0]));
+    // Rule 45: the walker goes steadily where the young map saw no clutter, so it is
+    // announced during the warm-up, once it has gone clutter_warmup_reach.
+    config.classify.warmup_steady_steps = 4;
+    let mut core = Core::new(config, shape_model());
+    let (steady, first_steady) = announcements(&mut core, &shapes, 60);
+    assert_eq!(steady.len(), 1, "one announcement: {steady:?}");
+    assert!(steady[0] < 20, "announced on frame {}", steady[0]);
+    assert_eq!(first_steady, Some(steady[0]));
+    assert!(first.is_some_and(|f| f <= steady[0]));
 }
 
 /// A scene whose background was learnt with an object in it that is gone from frame 1 on
@@ -515,6 +525,8 @@ fn a_car_coming_into_view_fast_is_announced_during_the_clutter_warm_up() {
         entering_car_targets(30, |c| {
             c.classify.clutter_warmup = 40;
             c.classify.warmup_entering_vehicles = at_once;
+            // Rule 45 would announce it too, once it has gone steadily.
+            c.classify.warmup_steady_steps = 0;
         })
     };
     let (at_once, held) = (with(true), with(false));

@@ -371,6 +371,13 @@ pub struct ClassifyConfig {
     /// clutter (rule 38): a crown's fragments neither vote vehicle nor grow from a side
     /// border that fast, and a car crossing the view is gone before the warm-up ends.
     pub warmup_entering_vehicles: bool,
+    /// Rule 45: a track made during the clutter map's warm-up, where the young map saw no
+    /// clutter, is announced before the warm-up ends once it has gone
+    /// `clutter_warmup_reach` from where it was made and each of its last this many steps
+    /// moved at least `tracking.stop_speed` along their way: a walker in view from the
+    /// first frame goes steadily, a fragment of foliage whose box jumped once does not
+    /// (vigil mode only; 0 disables).
+    pub warmup_steady_steps: usize,
 }
 
 impl ClassifyConfig {
@@ -406,6 +413,7 @@ impl Default for ClassifyConfig {
             clutter_reach: 0.03,
             clutter_warmup_reach: 0.015,
             warmup_entering_vehicles: true,
+            warmup_steady_steps: 4,
         }
     }
 }

@@ -1187,7 +1187,19 @@ impl Core {
         let Some((x0, y0, x1, y1)) = t.pixel_box(w, h, 0) else {
             return;
         };
-        if self.in_clutter(x0 as u32, y0 as u32, x1 as u32, y1 as u32) {
+        // Rule 45: while the map is still warming up, a track made then that goes steadily
+        // need not wait for the warm-up's end where the young map saw no clutter.
+        let steady = t.young_map
+            && t.goes_steadily(
+                cc.clutter_warmup_reach * w as f32,
+                cc.warmup_steady_steps,
+                self.config.tracking.stop_speed,
+            )
+            && self
+                .clutter
+                .level(x0 as u32, y0 as u32, x1 as u32, y1 as u32)
+                < cc.clutter_level;
+        if !steady && self.in_clutter(x0 as u32, y0 as u32, x1 as u32, y1 as u32) {
             return;
         }
         let t = &mut self.tracks[i];

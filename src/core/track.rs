@@ -822,6 +822,29 @@ impl Track {
         track
     }
 
+    /// True when the centre is now at least `reach` px from where the target was first
+    /// tracked and each of its last `steps` steps moved at least `min` px along the net
+    /// direction of those steps: a target going somewhere, not a fragment of foliage whose
+    /// box jumped once to a neighbouring clump and sat there (rule 45 of docs/core.md).
+    pub fn goes_steadily(&self, reach: f32, steps: usize, min: f32) -> bool {
+        if steps == 0 || self.traj_len <= steps {
+            return false;
+        }
+        let back =
+            |k: usize| self.trajectory[(self.traj_next + TRAJECTORY_LEN - 1 - k) % TRAJECTORY_LEN];
+        let (cx, cy) = self.bbox.centre();
+        let (first, last) = (back(steps), back(0));
+        let (nx, ny) = (last.x - first.x, last.y - first.y);
+        let net = nx.hypot(ny);
+        let along = |k: usize| {
+            let (p, q) = (back(k + 1), back(k));
+            ((q.x - p.x) * nx + (q.y - p.y) * ny) / net
+        };
+        (cx - self.origin.0).hypot(cy - self.origin.1) >= reach
+            && net > 0.0
+            && (0..steps).all(|k| along(k) >= min)
+    }
+
     fn push_trajectory(&mut self) {
         let (x, y) = self.bbox.centre();
         self.trajectory[self.traj_next] = Point { x, y };
@@ -1462,6 +1485,42 @@ mod tests {
         p.velocity = velocity;
         let tc = TrackingConfig::default();
         Track::new(id, class, &p, planes, &tc, false, Template::default())
+    }
+
+    #[test]
+    fn a_walker_goes_steadily_and_a_jumping_fragment_does_not() {
+        // Moves the box's centre by `steps` and records each frame's place.
+        let walk = |t: &mut Track, steps: &[(f32, f32)]| {
+            for &(dx, dy) in steps {
+                t.bbox.left += dx;
+                t.bbox.top += dy;
+                t.push_trajectory();
+            }
+        };
+        let r = region(20, 30, 28, 52, 150);
+        // Mixed-traffic seed 202: a walker in view from the first frame, 0.5-0.7 px a
+        // frame; 4.8 px (clutter_warmup_reach at 320 px) is reached on the eighth step.
+        let mut t = track_on(1, TargetClass::Human, r, (0.6, 0.0));
+        walk(&mut t, &[(0.6, 0.0); 7]);
+        assert!(!t.goes_steadily(4.8, 4, 0.3));
+        walk(&mut t, &[(0.7, 0.1)]);
+        assert!(t.goes_steadily(4.8, 4, 0.3));
+        // 0 steps disables.
+        assert!(!t.goes_steadily(4.8, 0, 0.3));
+        // Clutter seed 354: a crown's fragment whose box jumped 9 px once, then sat.
+        let mut f = track_on(2, TargetClass::Human, r, (0.0, 0.0));
+        walk(
+            &mut f,
+            &[(-6.5, 6.5), (0.0, 0.0), (0.1, 0.0), (0.0, 0.0), (0.0, 0.1)],
+        );
+        assert!(!f.goes_steadily(4.8, 4, 0.3));
+        // Back and forth goes nowhere steadily either, however far it got once.
+        let mut b = track_on(3, TargetClass::Human, r, (0.0, 0.0));
+        walk(
+            &mut b,
+            &[(3.0, 0.0), (3.0, 0.0), (-1.0, 0.0), (3.0, 0.0), (-1.0, 0.0)],
+        );
+        assert!(!b.goes_steadily(4.8, 4, 0.3));
     }
 
     #[test]

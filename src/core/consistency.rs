@@ -187,6 +187,23 @@ pub fn comes_into_view(prev: &Region, cur: &Region, width: u32, height: u32) -> 
     one_border && cur.area > prev.area
 }
 
+/// True when potential target `p` keeps its history into region `cur`, whose vote is
+/// `vote`, however fast the region grew (rule 44): it comes into view through a border,
+/// and neither it nor its history has looked like a person. A car's nose is no person;
+/// a walker's slice is, and a walker's track trained from the slice in view, a frame or
+/// two sooner, kept the slice's box (light-switch seed 146), so its history starts again
+/// as before.
+pub fn keeps_history_entering(
+    p: &Potential,
+    cur: &Region,
+    vote: Option<TargetClass>,
+    width: u32,
+    height: u32,
+) -> bool {
+    let person = vote == Some(TargetClass::Human) || p.hist[class_slot(TargetClass::Human)] > 0;
+    !person && comes_into_view(&p.region, cur, width, height)
+}
+
 /// The mutual proximity rule: previous point `i` and current point `j` match when each is
 /// the other's nearest and they are closer than `gate[j]`. `matches[i]` is the index of
 /// `i`'s current match or `u32::MAX`; `nearest` is scratch.
@@ -319,6 +336,24 @@ mod tests {
         assert!(comes_into_view(
             &at(100, 230, 110, 240),
             &at(100, 210, 112, 240),
+            320,
+            240
+        ));
+        // A potential target that has voted person, or whose region votes person now,
+        // starts again (light-switch seed 146: a walker's slice at the right border).
+        let f = Features::default();
+        let car = Potential::new(nose, f, None, 1);
+        assert!(keeps_history_entering(&car, &more, None, 320, 240));
+        let vehicle = Some(TargetClass::Vehicle);
+        assert!(keeps_history_entering(&car, &more, vehicle, 320, 240));
+        let human = Some(TargetClass::Human);
+        assert!(!keeps_history_entering(&car, &more, human, 320, 240));
+        let walker = Potential::new(nose, f, human, 1);
+        assert!(!keeps_history_entering(&walker, &more, None, 320, 240));
+        assert!(!keeps_history_entering(
+            &car,
+            &at(2, 144, 27, 176),
+            None,
             320,
             240
         ));

@@ -30,7 +30,7 @@ pub use regions::Region;
 pub use types::*;
 
 use crate::frame::Frame;
-use consistency::{Potential, comes_into_view, histogram_peak, mutual_proximity};
+use consistency::{Potential, histogram_peak, keeps_history_entering, mutual_proximity};
 use difference::BackgroundStep;
 use template::Planes;
 use track::{FBox, Track};
@@ -1045,8 +1045,8 @@ impl Core {
             if j != u32::MAX {
                 let j = j as usize;
                 let mut p = p;
-                let entering =
-                    entering_keeps && comes_into_view(&p.region, &self.regions[j], wu, hu);
+                let (r, vote) = (&self.regions[j], self.votes[j]);
+                let entering = entering_keeps && keeps_history_entering(&p, r, vote, wu, hu);
                 p.extend(
                     self.regions[j],
                     self.features[j],

@@ -179,7 +179,7 @@ impl Potential {
 /// True when `prev` and `cur` are both cut by one image border of a `width` x `height`
 /// frame and `cur` is the larger: a target coming into view through that border, whose
 /// region grows by what crossed it however fast that is (rule 44 of docs/core.md).
-pub fn comes_into_view(prev: &Region, cur: &Region, width: u32, height: u32) -> bool {
+fn comes_into_view(prev: &Region, cur: &Region, width: u32, height: u32) -> bool {
     let one_border = (prev.x0 == 0 && cur.x0 == 0)
         || (prev.y0 == 0 && cur.y0 == 0)
         || (prev.x1 == width && cur.x1 == width)

@@ -1045,12 +1045,12 @@ impl Core {
             if j != u32::MAX {
                 let j = j as usize;
                 let mut p = p;
-                let (r, vote) = (&self.regions[j], self.votes[j]);
-                let entering = entering_keeps && keeps_history_entering(&p, r, vote, wu, hu);
+                let (r, vote) = (self.regions[j], self.votes[j]);
+                let entering = entering_keeps && keeps_history_entering(&p, &r, vote, wu, hu);
                 p.extend(
-                    self.regions[j],
+                    r,
                     self.features[j],
-                    self.votes[j],
+                    vote,
                     if entering { 0.0 } else { max_area_change },
                     max_jump,
                     seq,
@@ -1131,7 +1131,7 @@ impl Core {
         if vigil {
             let r = &p.region;
             let cc = &self.config.classify;
-            let quiet = self.clutter.level(r.x0, r.y0, r.x1, r.y1) < cc.clutter_level;
+            let quiet = !self.clutter_seen(r.x0, r.y0, r.x1, r.y1);
             // Rule 38: a car coming into view fast need not wait for the warm-up.
             let entering_car = cc.warmup_entering_vehicles
                 && class == TargetClass::Vehicle
@@ -1164,8 +1164,13 @@ impl Core {
     fn in_clutter(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> bool {
         let cc = &self.config.classify;
         cc.clutter_level > 0.0
-            && (self.clutter.frames() < cc.clutter_warmup
-                || self.clutter.level(x0, y0, x1, y1) >= cc.clutter_level)
+            && (self.clutter.frames() < cc.clutter_warmup || self.clutter_seen(x0, y0, x1, y1))
+    }
+
+    /// True when the clutter map counts `classify.clutter_level` transients or more over
+    /// the box `[x0, x1) x [y0, y1)`, young or not.
+    fn clutter_seen(&self, x0: u32, y0: u32, x1: u32, y1: u32) -> bool {
+        self.clutter.level(x0, y0, x1, y1) >= self.config.classify.clutter_level
     }
 
     /// A tentative track (born in clutter) is announced once it has gone somewhere
@@ -1187,6 +1192,7 @@ impl Core {
         let Some((x0, y0, x1, y1)) = t.pixel_box(w, h, 0) else {
             return;
         };
+        let (x0, y0, x1, y1) = (x0 as u32, y0 as u32, x1 as u32, y1 as u32);
         // Rule 45: while the map is still warming up, a track made then that goes steadily
         // need not wait for the warm-up's end where the young map saw no clutter.
         let steady = t.young_map
@@ -1195,11 +1201,8 @@ impl Core {
                 cc.warmup_steady_steps,
                 self.config.tracking.stop_speed,
             )
-            && self
-                .clutter
-                .level(x0 as u32, y0 as u32, x1 as u32, y1 as u32)
-                < cc.clutter_level;
-        if !steady && self.in_clutter(x0 as u32, y0 as u32, x1 as u32, y1 as u32) {
+            && !self.clutter_seen(x0, y0, x1, y1);
+        if !steady && self.in_clutter(x0, y0, x1, y1) {
             return;
         }
         let t = &mut self.tracks[i];

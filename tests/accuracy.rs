@@ -32,7 +32,7 @@ const FLOORS: [(&str, f64, f64); 10] = [
     ("behind-pole", 0.85, 0.85),
     ("group", 0.41, 0.57),
     ("illumination-drift", 0.85, 0.85),
-    ("distant-targets", 0.65, 0.73),
+    ("distant-targets", 0.67, 0.74),
     ("light-switch", 0.85, 0.85),
 ];
 

@@ -570,6 +570,18 @@ pub struct TrackingConfig {
     /// region's centre; its template is held that frame (rule 43; vigil mode; 0 disables).
     /// A walker's stride changes its look faster than the template follows.
     pub lone_region_iou: f32,
+    /// A person track whose template matched where it was, while a moving region that
+    /// votes vehicle stood alone inside the matched box on this many frames running and
+    /// the track moved at `shed_speed` x its box height a frame or more, takes that
+    /// region's box and starts its class histogram again from those frames (rule 46;
+    /// vigil mode; 0 disables). A car that came into view beside a walker was one region
+    /// with the walker, voted person, and its track kept the pair's box after the two
+    /// parted.
+    pub shed_frames: u32,
+    /// How fast, in its box's heights a frame, a person track must move for rule 46 (at
+    /// least 0): a walker's legs, wider than tall, vote vehicle too, but a walker moves
+    /// about 0.05 x its height a frame at 15 frames/s and a car several times that.
+    pub shed_speed: f32,
 }
 
 impl TrackingConfig {
@@ -618,6 +630,8 @@ impl Default for TrackingConfig {
             twin_frames: 5,
             twin_max_growth: 1.3,
             lone_region_iou: 0.5,
+            shed_frames: 3,
+            shed_speed: 0.1,
         }
     }
 }
@@ -961,6 +975,11 @@ impl CoreConfig {
             unit(t.lone_region_iou),
             "tracking.lone_region_iou",
             "must be 0 to 1 (an IoU), 0 disables",
+        );
+        check(
+            t.shed_speed.is_finite() && t.shed_speed >= 0.0,
+            "tracking.shed_speed",
+            "must be 0 or more (box heights a frame)",
         );
         check(
             t.twin_max_growth.is_finite() && t.twin_max_growth >= 1.0,

@@ -898,8 +898,13 @@ impl Core {
             }
             if vigil && m.region.is_none() && m.score >= tc.ncc_min {
                 m.region = self.tracks[i].shrink_region(&at, &self.regions, &self.votes, &tc);
+                if m.region.is_none() {
+                    m.region = self.tracks[i].shed_region(&at, &self.regions, &self.votes, &tc);
+                    m.shed = m.region.is_some();
+                }
             } else {
                 self.tracks[i].inner_frames = 0;
+                self.tracks[i].shed_frames = 0;
             }
             if vigil && tc.slide_min_iou > 0.0 && m.region.is_none() && m.score >= tc.ncc_min {
                 let (class, regions, votes) = (self.tracks[i].class, &self.regions, &self.votes);

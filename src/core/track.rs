@@ -28,6 +28,10 @@ pub struct Match {
     /// [`lone_region`]), found when the template matched nowhere well. The track takes its
     /// box; the template is neither updated nor trained from it that frame.
     pub lone: bool,
+    /// Not the track's own region: the vehicle's region that stood inside a person
+    /// track's match (rule 46, [`Track::shed_region`]). The track takes its box whatever
+    /// its size and starts its class histogram again.
+    pub shed: bool,
 }
 
 /// Who else explains the region a track matched this frame.
@@ -183,6 +187,9 @@ pub struct Track {
     /// Frames running on which the track matched where it was and a region of its class
     /// stood inside the match ([`inner_region`]; vigil mode).
     pub inner_frames: u32,
+    /// Frames running on which this person track matched where it was, moving at a
+    /// car's pace, and a vehicle's region stood alone inside the match (rule 46).
+    pub shed_frames: u32,
 }
 
 /// Pixels a reported box is shrunk by: at its left and right, top and bottom.
@@ -302,6 +309,7 @@ pub fn best_match(
                 regrow: false,
                 inside,
                 lone: false,
+                shed: false,
             };
         }
     }
@@ -314,6 +322,7 @@ pub fn best_match(
         regrow: false,
         inside: false,
         lone: false,
+        shed: false,
     };
     if vigil && speed > 0.5 {
         let (s, l, tp) = search.search(from.0, from.1, tc.search_radius);
@@ -326,6 +335,7 @@ pub fn best_match(
                 regrow: false,
                 inside: false,
                 lone: false,
+                shed: false,
             };
         }
     }
@@ -518,6 +528,7 @@ pub fn lone_match(t: &Track, r: usize, region: &Region, score: f32) -> Match {
         regrow: false,
         inside: false,
         lone: true,
+        shed: false,
     }
 }
 
@@ -646,6 +657,20 @@ const INNER_MIN_HEIGHT: f32 = 0.85;
 /// stood inside that box. The caller shrinks a track at once when that region is alone in
 /// the match ([`alone_in`]), or else after it has held for a few frames running
 /// (`tracking.shrink_frames`).
+/// A count of frames running: one more when `now` holds, else 0.
+fn running(count: u32, now: bool) -> u32 {
+    if now { count + 1 } else { 0 }
+}
+
+/// `b` lies inside `at`, within [`REGROW_MARGIN`] pixels a side.
+fn within(b: &FBox, at: &FBox) -> bool {
+    let m = REGROW_MARGIN;
+    b.left >= at.left - m
+        && b.top >= at.top - m
+        && b.left + b.width <= at.left + at.width + m
+        && b.top + b.height <= at.top + at.height + m
+}
+
 pub fn inner_region(
     at: &FBox,
     class: TargetClass,
@@ -653,18 +678,13 @@ pub fn inner_region(
     votes: &[Option<TargetClass>],
     min_share: f32,
 ) -> Option<usize> {
-    let m = REGROW_MARGIN;
     let mut best: Option<(usize, f32)> = None;
     for (i, (r, &vote)) in regions.iter().zip(votes).enumerate() {
         let b = FBox::of_region(r);
-        let inside = b.left >= at.left - m
-            && b.top >= at.top - m
-            && b.left + b.width <= at.left + at.width + m
-            && b.top + b.height <= at.top + at.height + m;
         let area = b.area();
         if r.is_moving()
             && vote == Some(class)
-            && inside
+            && within(&b, at)
             && area >= min_share * at.area()
             && b.height >= INNER_MIN_HEIGHT * at.height
             && best.is_none_or(|(_, a)| area > a)
@@ -673,6 +693,24 @@ pub fn inner_region(
         }
     }
     best.map(|(i, _)| i)
+}
+
+/// The moving region that votes vehicle and lies inside the matched box `at` (within 2
+/// pixels a side), when it is the only region centred there ([`alone_in`]): a car's part
+/// of a box a person track took from a car and a walker in one region (rule 46). It may
+/// be any size: the car is a third of that box.
+pub fn vehicle_inside(
+    at: &FBox,
+    regions: &[Region],
+    votes: &[Option<TargetClass>],
+) -> Option<usize> {
+    regions
+        .iter()
+        .zip(votes)
+        .position(|(r, &vote)| {
+            r.is_moving() && vote == Some(TargetClass::Vehicle) && within(&FBox::of_region(r), at)
+        })
+        .filter(|&i| alone_in(at, i, regions))
 }
 
 /// How much larger or smaller than the matched box a region may be and still be taken for
@@ -734,13 +772,29 @@ impl Track {
         let inner = (tc.shrink_min_share > 0.0)
             .then(|| inner_region(at, self.class, regions, votes, tc.shrink_min_share))
             .flatten();
-        self.inner_frames = if inner.is_some() {
-            self.inner_frames + 1
-        } else {
-            0
-        };
+        self.inner_frames = running(self.inner_frames, inner.is_some());
         let alone = inner.is_some_and(|r| alone_in(at, r, regions));
         inner.filter(|_| alone || self.inner_frames >= tc.shrink_frames)
+    }
+
+    /// The region a person track whose template matched R_n(0) at `at` sheds to (rule 46
+    /// of docs/core.md; `tracking.shed_frames` 0 disables): the [`vehicle_inside`] the
+    /// match, once one has stood there for `shed_frames` frames running while the track
+    /// moved at `shed_speed` x its box height a frame or more. The track was made on a car
+    /// and a walker joined in one region, and follows the car.
+    pub fn shed_region(
+        &mut self,
+        at: &FBox,
+        regions: &[Region],
+        votes: &[Option<TargetClass>],
+        tc: &TrackingConfig,
+    ) -> Option<usize> {
+        let fast = self.velocity.0.hypot(self.velocity.1) >= tc.shed_speed * self.bbox.height;
+        let inside = (tc.shed_frames > 0 && self.class == TargetClass::Human && fast)
+            .then(|| vehicle_inside(at, regions, votes))
+            .flatten();
+        self.shed_frames = running(self.shed_frames, inside.is_some());
+        inside.filter(|_| self.shed_frames >= tc.shed_frames)
     }
 
     /// The template's box at a match.
@@ -817,6 +871,7 @@ impl Track {
             peak_area: bbox.area(),
             peak_height: bbox.height,
             inner_frames: 0,
+            shed_frames: 0,
         };
         track.push_trajectory();
         track
@@ -875,12 +930,22 @@ impl Track {
             // beside a car leaving at the border) is not the region's box (rule 24). A
             // region rules 25 and 41 let the track grow to votes its class too.
             let own = class_of == Some(self.class);
+            if m.shed {
+                // Rule 46: the person's votes were the car's and the walker's together.
+                self.hist = [0; 3];
+                self.hist[class_slot(TargetClass::Vehicle)] = self.shed_frames;
+                self.peak_area = 0.0;
+                self.peak_height = 0.0;
+            }
             let region_box = region
                 .filter(|_| !claim.shared && (!m.inside || own))
                 .map(|r| FBox::of_region(&r))
                 .filter(|b| {
                     let ratio = b.area() / self.bbox.area().max(1.0);
-                    (REGION_MIN_RATIO..=REGION_MAX_RATIO).contains(&ratio) || !vigil || m.regrow
+                    (REGION_MIN_RATIO..=REGION_MAX_RATIO).contains(&ratio)
+                        || !vigil
+                        || m.regrow
+                        || m.shed
                 });
             let crop = if tc.motion_crop {
                 Crop::from_velocity(self.velocity.0, self.velocity.1)
@@ -894,7 +959,7 @@ impl Track {
                 self.peak_height = self.peak_height.max(b.height);
             }
             let region_box = region_box.map(|b| {
-                if vigil && self.class == TargetClass::Human {
+                if vigil && self.class == TargetClass::Human && !m.shed {
                     feet_kept(b, &self.bbox, self.peak_height, tc.keep_height)
                 } else {
                     b
@@ -1485,6 +1550,90 @@ mod tests {
         p.velocity = velocity;
         let tc = TrackingConfig::default();
         Track::new(id, class, &p, planes, &tc, false, Template::default())
+    }
+
+    #[test]
+    fn a_person_track_moving_like_a_car_sheds_to_the_car() {
+        use TargetClass::{Human, Vehicle};
+        // Distant-targets seed 201, frames 37-39 (moved by -250, -75): a track made on a
+        // car and a walker in one region, 21 x 26, goes 3.5 px a frame with the car; the
+        // car's region, 20 x 10 at the top of the match, votes vehicle alone inside it,
+        // and the walker's region has parted to the right.
+        let tc = TrackingConfig::default();
+        let pair = region(19, 5, 40, 31, 130);
+        let at = FBox::of_region(&pair);
+        let car = region(19, 5, 39, 15, 100);
+        let walker = region(38, 14, 58, 31, 34);
+        let (regions, votes) = ([car, walker], [Some(Vehicle), Some(Human)]);
+        let mut t = track_on(1, Human, pair, (-3.5, 0.0));
+        t.velocity = (-3.5, 0.0);
+        assert_eq!(t.shed_region(&at, &regions, &votes, &tc), None);
+        assert_eq!(t.shed_region(&at, &regions, &votes, &tc), None);
+        assert_eq!(t.shed_region(&at, &regions, &votes, &tc), Some(0));
+        // The track takes the car's box and is a vehicle from then on.
+        let (image, motion) = (vec![0u8; 64 * 64], vec![0u8; 64 * 64]);
+        let planes = Planes {
+            image: &image,
+            motion: &motion,
+            width: 64,
+            height: 64,
+        };
+        let m = Match {
+            score: 0.9,
+            left: 19,
+            top: 5,
+            shed: true,
+            ..Match::default()
+        };
+        let claim = Claim::default();
+        let ev = t.apply(planes, m, Some(car), claim, Some(Vehicle), &tc, true);
+        assert_eq!(t.class, Vehicle);
+        assert_eq!(t.bbox, FBox::of_region(&car));
+        assert!(matches!(
+            ev[0],
+            Some(EventKind::TargetClassChanged {
+                from: Human,
+                to: Vehicle
+            })
+        ));
+        // Distant-targets seed 108 (moved by -50, -110): a walker's legs, 11 x 4, vote
+        // vehicle inside its 13 x 11 box, but the walker goes 0.8 px a frame.
+        let body = region(18, 11, 31, 22, 60);
+        let legs = [region(20, 18, 31, 22, 30)];
+        let mut w = track_on(2, Human, body, (0.8, 0.0));
+        w.velocity = (0.8, 0.0);
+        let at = FBox::of_region(&body);
+        for _ in 0..5 {
+            assert_eq!(w.shed_region(&at, &legs, &[Some(Vehicle)], &tc), None);
+        }
+        // At a car's pace it would shed; not when a frame without the car's region came
+        // between, nor with another region centred in the match, a region without moving
+        // pixels, a vehicle track, or the rule off.
+        w.velocity = (3.5, 0.0);
+        let times = |t: &mut Track, regions: &[Region], votes: &[Option<TargetClass>], tc| {
+            (0..3)
+                .map(|_| t.shed_region(&at, regions, votes, tc))
+                .collect::<Vec<_>>()
+        };
+        let v = [Some(Vehicle)];
+        assert_eq!(times(&mut w, &legs, &v, &tc), [None, None, Some(0)]);
+        w.shed_frames = 1;
+        assert_eq!(w.shed_region(&at, &[], &[], &tc), None);
+        assert_eq!(times(&mut w, &legs, &v, &tc), [None, None, Some(0)]);
+        let both = [legs[0], region(20, 11, 31, 17, 30)];
+        let vv = [Some(Vehicle), Some(Human)];
+        assert_eq!(times(&mut w, &both, &vv, &tc), [None; 3]);
+        assert_eq!(
+            times(&mut w, &[region(20, 18, 31, 22, 0)], &v, &tc),
+            [None; 3]
+        );
+        let off = TrackingConfig {
+            shed_frames: 0,
+            ..TrackingConfig::default()
+        };
+        assert_eq!(times(&mut w, &legs, &v, &off), [None; 3]);
+        w.class = Vehicle;
+        assert_eq!(times(&mut w, &legs, &v, &tc), [None; 3]);
     }
 
     #[test]

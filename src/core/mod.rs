@@ -901,6 +901,8 @@ impl Core {
                 if m.region.is_none() {
                     m.region = self.tracks[i].shed_region(&at, &self.regions, &self.votes, &tc);
                     m.shed = m.region.is_some();
+                } else {
+                    self.tracks[i].shed_frames = 0; // rule 46 counts frames running
                 }
             } else {
                 self.tracks[i].inner_frames = 0;

@@ -646,17 +646,6 @@ pub fn grows_to_whole(
 /// waist leaves a region of half the height, which rule 17 (regrowth) is for.
 const INNER_MIN_HEIGHT: f32 = 0.85;
 
-/// The motion region a track whose template matched R_n(0) (no region) should shrink to
-/// (vigil mode): the largest moving region that votes the track's class, lies inside the
-/// template's matched box `at` (within [`REGROW_MARGIN`]), covers at least `min_share` of
-/// it and spans [`INNER_MIN_HEIGHT`] of its height. A walker present when the background
-/// starts is first a region with its own ghost, and its track's template is trained on
-/// both; once the walker has moved off the ghost, the template centred on the walker's
-/// region no longer matches as well as at its old place, so the track went on without a
-/// region, kept the pair's box and lost its motion support while its walker's region
-/// stood inside that box. The caller shrinks a track at once when that region is alone in
-/// the match ([`alone_in`]), or else after it has held for a few frames running
-/// (`tracking.shrink_frames`).
 /// A count of frames running: one more when `now` holds, else 0.
 fn running(count: u32, now: bool) -> u32 {
     if now { count + 1 } else { 0 }
@@ -671,6 +660,17 @@ fn within(b: &FBox, at: &FBox) -> bool {
         && b.top + b.height <= at.top + at.height + m
 }
 
+/// The motion region a track whose template matched R_n(0) (no region) should shrink to
+/// (vigil mode): the largest moving region that votes the track's class, lies inside the
+/// template's matched box `at` (within [`REGROW_MARGIN`]), covers at least `min_share` of
+/// it and spans [`INNER_MIN_HEIGHT`] of its height. A walker present when the background
+/// starts is first a region with its own ghost, and its track's template is trained on
+/// both; once the walker has moved off the ghost, the template centred on the walker's
+/// region no longer matches as well as at its old place, so the track went on without a
+/// region, kept the pair's box and lost its motion support while its walker's region
+/// stood inside that box. The caller shrinks a track at once when that region is alone in
+/// the match ([`alone_in`]), or else after it has held for a few frames running
+/// (`tracking.shrink_frames`).
 pub fn inner_region(
     at: &FBox,
     class: TargetClass,
@@ -1566,7 +1566,6 @@ mod tests {
         let walker = region(38, 14, 58, 31, 34);
         let (regions, votes) = ([car, walker], [Some(Vehicle), Some(Human)]);
         let mut t = track_on(1, Human, pair, (-3.5, 0.0));
-        t.velocity = (-3.5, 0.0);
         assert_eq!(t.shed_region(&at, &regions, &votes, &tc), None);
         assert_eq!(t.shed_region(&at, &regions, &votes, &tc), None);
         assert_eq!(t.shed_region(&at, &regions, &votes, &tc), Some(0));
@@ -1601,7 +1600,6 @@ mod tests {
         let body = region(18, 11, 31, 22, 60);
         let legs = [region(20, 18, 31, 22, 30)];
         let mut w = track_on(2, Human, body, (0.8, 0.0));
-        w.velocity = (0.8, 0.0);
         let at = FBox::of_region(&body);
         for _ in 0..5 {
             assert_eq!(w.shed_region(&at, &legs, &[Some(Vehicle)], &tc), None);

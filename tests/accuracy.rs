@@ -21,16 +21,16 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 /// Per scene, the MOTA and IDF1 floors the core must hold (mean over the held-out seeds)
 /// while it is below the bar: the measured value less 0.03, capped at the bar (an IDF1
 /// above the bar on a scene whose MOTA is below it is held to the bar; pedestrian-crossing,
-/// car-stops, pedestrians-occlusion, behind-pole, illumination-drift and light-switch, over
-/// the bar on both, are held to the bar on both).
+/// car-crossing, car-stops, pedestrians-occlusion, behind-pole, illumination-drift and
+/// light-switch, over the bar on both, are held to the bar on both).
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
-    ("car-crossing", 0.79, 0.85),
-    ("mixed-traffic", 0.73, 0.81),
+    ("car-crossing", 0.85, 0.85),
+    ("mixed-traffic", 0.74, 0.81),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.85, 0.85),
-    ("group", 0.41, 0.57),
+    ("group", 0.42, 0.58),
     ("illumination-drift", 0.85, 0.85),
     ("distant-targets", 0.67, 0.74),
     ("light-switch", 0.85, 0.85),
@@ -275,6 +275,35 @@ fn a_walker_a_car_passes_keeps_its_track() {
         without < 40,
         "without rule 40, kept on {without} of 101 frames"
     );
+}
+
+/// On car-crossing seed 201 the car leaves through the right border on frames 35-40. With
+/// rule 47 (`tracking.exit_regions`) its track takes the part still in view each frame, so
+/// the car is matched at IoU 0.5 on every one of them, and the track is gone once the car
+/// is (no box after frame 40). Without it the track kept the whole car's box past the
+/// border and was lost at frame 39, with a third of the car still in view.
+#[test]
+fn a_car_leaving_is_tracked_until_it_has_gone() {
+    let leaving = |exit: bool| {
+        let mut config = CoreConfig::default();
+        config.tracking.exit_regions = exit;
+        let r = run_scene("car-crossing", 201, &config, &ClassifierModel::builtin());
+        let matched = (35..=40)
+            .filter(|&f| {
+                let car = r.gt.iter().find(|g| g.frame == f).map(|g| g.bbox);
+                let preds = r.pred.iter().filter(|p| p.frame == f);
+                car.is_some_and(|c| preds.clone().any(|p| p.bbox.iou(&c) >= 0.5))
+            })
+            .count();
+        let after = r.pred.iter().filter(|p| p.frame > 40).count();
+        (matched, after)
+    };
+    let (with, without) = (leaving(true), leaving(false));
+    println!(
+        "car-crossing 201: frames 35-40 matched, boxes after: {with:?} ({without:?} without rule 47)"
+    );
+    assert_eq!(with, (6, 0));
+    assert!(without.0 < 6, "without rule 47: {without:?}");
 }
 
 /// Not a check: the diagnosis table (`tests/accuracy_support/diagnose.rs`), run on demand:

@@ -865,6 +865,30 @@ impl Core {
                 i += 1;
                 continue;
             }
+            // Rule 47: the part still in view of a target leaving through a border is
+            // its region, whatever it votes or the template scores; when no such part is
+            // left, the target has gone.
+            let mut exiting = None;
+            if vigil && tc.exit_regions {
+                let (regions, tracks) = (&self.regions, &self.tracks);
+                let side = track::exit_side(t, size);
+                let part = side.and_then(|side| track::part_in_view(&t.bbox, side, regions, size));
+                // Not a part centred in another track's box (a walker at the border the
+                // car leaves by): the track goes on as before, still leaving.
+                let free = part.filter(|&r| !centred_in_another(tracks, i, &regions[r]));
+                match (free, part) {
+                    (Some(r), _) if m.score >= tc.ncc_min => m.region = Some(r),
+                    (Some(r), _) => m = track::lone_match(t, r, &regions[r], tc.ncc_min),
+                    (None, None) if t.exiting.is_some() => {
+                        self.tracks[i].lost = true;
+                        i += 1;
+                        continue;
+                    }
+                    _ => {}
+                }
+                m.exit = free.is_some();
+                exiting = side.filter(|_| part.is_some());
+            }
             if let (true, Some(r)) = (vigil && tc.part_growth > 0.0, m.region) {
                 let reg = &self.regions[r];
                 let vote = self.votes[r];
@@ -937,6 +961,7 @@ impl Core {
                 self.claims[r] = self.claims[r].saturating_add(1);
                 self.claim_classes[r] |= 1 << consistency::class_slot(self.tracks[i].class);
             }
+            self.tracks[i].exiting = exiting;
             self.tracks[i].pending = m;
             i += 1;
         }

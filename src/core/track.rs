@@ -32,6 +32,9 @@ pub struct Match {
     /// track's match (rule 46, [`Track::shed_region`]). The track takes its box whatever
     /// its size and starts its class histogram again.
     pub shed: bool,
+    /// The region is the part still in view of a target leaving through a border (rule
+    /// 47, [`exits_through`]): the track takes its box whatever its size or vote.
+    pub exit: bool,
 }
 
 /// Who else explains the region a track matched this frame.
@@ -190,6 +193,10 @@ pub struct Track {
     /// Frames running on which this person track matched where it was, moving at a
     /// car's pace, and a vehicle's region stood alone inside the match (rule 46).
     pub shed_frames: u32,
+    /// The border the target was leaving through at the last frame, when its track took
+    /// the part still in view there (rule 47, [`part_in_view`]); a frame with no such part
+    /// left, it has gone.
+    pub exiting: Option<Side>,
 }
 
 /// Pixels a reported box is shrunk by: at its left and right, top and bottom.
@@ -310,6 +317,7 @@ pub fn best_match(
                 inside,
                 lone: false,
                 shed: false,
+                exit: false,
             };
         }
     }
@@ -323,6 +331,7 @@ pub fn best_match(
         inside: false,
         lone: false,
         shed: false,
+        exit: false,
     };
     if vigil && speed > 0.5 {
         let (s, l, tp) = search.search(from.0, from.1, tc.search_radius);
@@ -336,6 +345,7 @@ pub fn best_match(
                 inside: false,
                 lone: false,
                 shed: false,
+                exit: false,
             };
         }
     }
@@ -393,6 +403,95 @@ pub fn turns_back_at_border(
             || (vx > EXIT_SPEED && beyond(b.left + b.width - w, b.width) && dx < -turn)
             || (vy < -EXIT_SPEED && beyond(-b.top, b.height) && dy > turn)
             || (vy > EXIT_SPEED && beyond(b.top + b.height - h, b.height) && dy < -turn))
+}
+
+/// An image border a target leaves through.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    Left,
+    Right,
+    Top,
+    Bottom,
+}
+
+/// The border a track with box `b` and velocity `v` is leaving through (rule 47 of
+/// docs/core.md; `tracking.exit_regions`): its box reaches or passes that border and its
+/// velocity points out through it, more across that border than along it. The test of
+/// direction keeps out a walker along the bottom of the image, whose box bobs down as it
+/// strides.
+pub fn exit_side(t: &Track, size: (usize, usize)) -> Option<Side> {
+    let (b, v, leaving) = (&t.bbox, t.velocity, t.exiting);
+    let (w, h) = (size.0 as f32, size.1 as f32);
+    let reaches = |side: Side| match side {
+        Side::Left => b.left <= 0.0,
+        Side::Right => b.left + b.width >= w,
+        Side::Top => b.top <= 0.0,
+        Side::Bottom => b.top + b.height >= h,
+    };
+    // Once leaving, a track keeps leaving through that border while its box reaches it:
+    // the box of a walker half out of view may jump to its legs, and its velocity with it.
+    if let Some(side) = leaving.filter(|&s| reaches(s)) {
+        return Some(side);
+    }
+    let side = if v.0.abs() >= v.1.abs() {
+        if v.0 > EXIT_SPEED {
+            Side::Right
+        } else if v.0 < -EXIT_SPEED {
+            Side::Left
+        } else {
+            return None;
+        }
+    } else if v.1 > EXIT_SPEED {
+        Side::Bottom
+    } else if v.1 < -EXIT_SPEED {
+        Side::Top
+    } else {
+        return None;
+    };
+    // And it has come that way since it was first tracked: a walker coming into view in
+    // a group may move back out for a frame as the group's region changes.
+    let (cx, cy) = b.centre();
+    let (dx, dy) = (cx - t.origin.0, cy - t.origin.1);
+    let come = match side {
+        Side::Left => dx < -0.5 * b.width,
+        Side::Right => dx > 0.5 * b.width,
+        Side::Top => dy < -0.5 * b.height,
+        Side::Bottom => dy > 0.5 * b.height,
+    };
+    (come && reaches(side)).then_some(side)
+}
+
+/// The part still in view of a target leaving through `side` with box `b` (rule 47): the
+/// moving region reaching that border with the most of its box inside `b`, at least half.
+/// A car's part in view is too narrow for its height and votes `other`, so rule 24 does
+/// not give a match inside it the region's box; on car-crossing seed 201 the track kept
+/// the whole car's box, past the border, and was lost while a third of the car was
+/// still in view. A walker's template, mostly beyond the border, matches where it was
+/// better than on the walker's last pixels in view.
+pub fn part_in_view(
+    b: &FBox,
+    side: Side,
+    regions: &[Region],
+    size: (usize, usize),
+) -> Option<usize> {
+    let (w, h) = (size.0 as u32, size.1 as u32);
+    let reaches = |r: &Region| match side {
+        Side::Left => r.x0 == 0,
+        Side::Right => r.x1 >= w,
+        Side::Top => r.y0 == 0,
+        Side::Bottom => r.y1 >= h,
+    };
+    regions
+        .iter()
+        .enumerate()
+        .filter(|(_, r)| r.is_moving() && reaches(r))
+        .map(|(i, r)| {
+            let rb = FBox::of_region(r);
+            (i, rb.overlap(b) / rb.area().min(b.area()).max(1.0))
+        })
+        .filter(|&(_, share)| share >= 0.5)
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
 }
 
 /// Where a second search of candidate region `r` for a template of `size` starts (rule 24
@@ -529,6 +628,7 @@ pub fn lone_match(t: &Track, r: usize, region: &Region, score: f32) -> Match {
         inside: false,
         lone: true,
         shed: false,
+        exit: false,
     }
 }
 
@@ -872,6 +972,7 @@ impl Track {
             peak_height: bbox.height,
             inner_frames: 0,
             shed_frames: 0,
+            exiting: None,
         };
         track.push_trajectory();
         track
@@ -938,7 +1039,7 @@ impl Track {
                 self.peak_height = 0.0;
             }
             let region_box = region
-                .filter(|_| !claim.shared && (!m.inside || own))
+                .filter(|_| !claim.shared && (!m.inside || own || m.exit))
                 .map(|r| FBox::of_region(&r))
                 .filter(|b| {
                     let ratio = b.area() / self.bbox.area().max(1.0);
@@ -946,6 +1047,7 @@ impl Track {
                         || !vigil
                         || m.regrow
                         || m.shed
+                        || m.exit
                 });
             let crop = if tc.motion_crop {
                 Crop::from_velocity(self.velocity.0, self.velocity.1)
@@ -959,7 +1061,7 @@ impl Track {
                 self.peak_height = self.peak_height.max(b.height);
             }
             let region_box = region_box.map(|b| {
-                if vigil && self.class == TargetClass::Human && !m.shed {
+                if vigil && self.class == TargetClass::Human && !m.shed && !m.exit {
                     feet_kept(b, &self.bbox, self.peak_height, tc.keep_height)
                 } else {
                     b
@@ -1632,6 +1734,55 @@ mod tests {
         assert_eq!(times(&mut w, &legs, &v, &off), [None; 3]);
         w.class = Vehicle;
         assert_eq!(times(&mut w, &legs, &v, &tc), [None; 3]);
+    }
+
+    #[test]
+    fn a_track_leaving_through_a_border_takes_its_part_in_view() {
+        use TargetClass::{Human, Vehicle};
+        let size = (320, 240);
+        // Car-crossing seed 201, frame 36: the car's track, first tracked at the left
+        // border, has the box it took at frame 35; the region is the car's last 75 px in
+        // view, voting `other`.
+        let mut car = track_on(1, Vehicle, region(0, 113, 56, 178, 1500), (15.5, 0.0));
+        car.bbox = fbox(230.0, 113.0, 90.0, 66.0);
+        let part = [region(245, 113, 320, 179, 1878)];
+        assert_eq!(exit_side(&car, size), Some(Side::Right));
+        assert_eq!(part_in_view(&car.bbox, Side::Right, &part, size), Some(0));
+        // Not a region short of the border, one with no moving pixels, or one mostly
+        // outside the box; of two, the one most inside it.
+        let short = [region(245, 113, 318, 179, 1878)];
+        assert_eq!(part_in_view(&car.bbox, Side::Right, &short, size), None);
+        let still = [region(245, 113, 320, 179, 0)];
+        assert_eq!(part_in_view(&car.bbox, Side::Right, &still, size), None);
+        let below = [region(245, 160, 320, 239, 900)];
+        assert_eq!(part_in_view(&car.bbox, Side::Right, &below, size), None);
+        let two = [region(280, 150, 320, 239, 900), part[0]];
+        assert_eq!(part_in_view(&car.bbox, Side::Right, &two, size), Some(1));
+        // Not moving out, nor a box short of the border.
+        car.velocity = (0.3, 0.0);
+        assert_eq!(exit_side(&car, size), None);
+        car.velocity = (15.5, 0.0);
+        car.bbox.left = 220.0;
+        assert_eq!(exit_side(&car, size), None);
+        // Once leaving it keeps leaving while its box reaches the border, whatever its
+        // velocity: illumination-drift seed 201, a walker's box jumped to its legs.
+        car.bbox.left = 230.0;
+        car.exiting = Some(Side::Right);
+        car.velocity = (-1.5, 12.0);
+        assert_eq!(exit_side(&car, size), Some(Side::Right));
+        // A walker coming into view at the left whose box moves back out for a frame
+        // has not come from the right: it is not leaving.
+        let mut w = track_on(2, Human, region(0, 140, 24, 200, 300), (-1.0, 0.0));
+        w.bbox = fbox(0.0, 140.0, 20.0, 60.0);
+        assert_eq!(exit_side(&w, size), None);
+        w.origin = (60.0, 170.0);
+        assert_eq!(exit_side(&w, size), Some(Side::Left));
+        // A walker along the bottom, whose box bobs down as it strides, is not leaving
+        // through the bottom: it goes more across than down.
+        let mut b = track_on(3, Human, region(60, 180, 80, 240, 300), (1.2, 0.8));
+        b.bbox = fbox(100.0, 180.0, 20.0, 60.0);
+        b.origin = (70.0, 150.0);
+        assert_eq!(exit_side(&b, size), None);
     }
 
     #[test]

@@ -582,10 +582,11 @@ pub struct TrackingConfig {
     /// least 0): a walker's legs, wider than tall, vote vehicle too, but a walker moves
     /// about 0.05 x its height a frame at 15 frames/s and a car several times that.
     pub shed_speed: f32,
-    /// A track leaving through an image border (its box past it, its velocity mostly
-    /// toward it) whose template matched a moving region cut by that border takes the
-    /// region's box whatever the region votes, and is lost on the first frame after
-    /// that its template matches no region (rule 47; vigil mode). A car's part still in
+    /// A track leaving through an image border (its box reaching it, its velocity mostly
+    /// out through it, its centre come that way since it was first tracked) takes the
+    /// moving region at that border inside its box, the target's part still in view,
+    /// whatever the region votes or the template scores, and is lost on the first frame
+    /// after that with no such part left (rule 47; vigil mode). A car's part still in
     /// view is too narrow for its height and votes `other`; the track kept the whole
     /// car's box, drifting out of view, and was lost while a third of the car was in
     /// view.

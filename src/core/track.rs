@@ -33,7 +33,7 @@ pub struct Match {
     /// its size and starts its class histogram again.
     pub shed: bool,
     /// The region is the part still in view of a target leaving through a border (rule
-    /// 47, [`exits_through`]): the track takes its box whatever its size or vote.
+    /// 47, [`part_in_view`]): the track takes its box whatever its size or vote.
     pub exit: bool,
 }
 
@@ -193,9 +193,9 @@ pub struct Track {
     /// Frames running on which this person track matched where it was, moving at a
     /// car's pace, and a vehicle's region stood alone inside the match (rule 46).
     pub shed_frames: u32,
-    /// The border the target was leaving through at the last frame, when its track took
-    /// the part still in view there (rule 47, [`part_in_view`]); a frame with no such part
-    /// left, it has gone.
+    /// The border the target was leaving through at the last frame, when a part of it
+    /// was still in view there (rule 47, [`exit_side`], [`part_in_view`]); a frame with no
+    /// such part left, it has gone.
     pub exiting: Option<Side>,
 }
 
@@ -414,11 +414,12 @@ pub enum Side {
     Bottom,
 }
 
-/// The border a track with box `b` and velocity `v` is leaving through (rule 47 of
-/// docs/core.md; `tracking.exit_regions`): its box reaches or passes that border and its
-/// velocity points out through it, more across that border than along it. The test of
-/// direction keeps out a walker along the bottom of the image, whose box bobs down as it
-/// strides.
+/// The border track `t` is leaving through (rule 47 of docs/core.md;
+/// `tracking.exit_regions`): its box reaches or passes that border, its velocity points
+/// out through it, more across that border than along it, and its centre has come that
+/// way from where it was first tracked by half its box or more; or it was leaving through
+/// that border at the last frame and its box still reaches it. The test of direction
+/// keeps out a walker along the bottom of the image, whose box bobs down as it strides.
 pub fn exit_side(t: &Track, size: (usize, usize)) -> Option<Side> {
     let (b, v, leaving) = (&t.bbox, t.velocity, t.exiting);
     let (w, h) = (size.0 as f32, size.1 as f32);

@@ -582,14 +582,15 @@ pub struct TrackingConfig {
     /// least 0): a walker's legs, wider than tall, vote vehicle too, but a walker moves
     /// about 0.05 x its height a frame at 15 frames/s and a car several times that.
     pub shed_speed: f32,
-    /// A track leaving through an image border (its box reaching it, its velocity mostly
-    /// out through it, its centre come that way since it was first tracked) takes the
-    /// moving region at that border inside its box, the target's part still in view,
-    /// whatever the region votes or the template scores, and is lost on the first frame
-    /// after that with no such part left (rule 47; vigil mode). A car's part still in
-    /// view is too narrow for its height and votes `other`; the track kept the whole
-    /// car's box, drifting out of view, and was lost while a third of the car was in
-    /// view.
+    /// A track leaving through the left or right border (its box reaching it, its
+    /// velocity mostly out through it, its centre come that way since it was first
+    /// tracked) takes the moving region at that border inside its box, the target's part
+    /// still in view, whatever the region votes or the template scores, and is lost on
+    /// the first frame after that with no such part left (rule 47; vigil mode). A car's
+    /// part still in view is too narrow for its height and votes `other`; the track kept
+    /// the whole car's box, drifting out of view, and was lost while a third of the car
+    /// was in view. Not the top or the bottom: a road's far end is a band of traffic that
+    /// moves on every frame, and a track leaving there never ended.
     pub exit_regions: bool,
 }
 

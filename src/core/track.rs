@@ -405,59 +405,49 @@ pub fn turns_back_at_border(
             || (vy > EXIT_SPEED && beyond(b.top + b.height - h, b.height) && dy < -turn))
 }
 
-/// An image border a target leaves through.
+/// A side border of the image, one a target leaves through (rule 47).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Side {
     Left,
     Right,
-    Top,
-    Bottom,
 }
 
-/// The border track `t` is leaving through (rule 47 of docs/core.md;
+/// The side border track `t` is leaving through (rule 47 of docs/core.md;
 /// `tracking.exit_regions`): its box reaches or passes that border, its velocity points
-/// out through it, more across that border than along it, and its centre has come that
-/// way from where it was first tracked by half its box or more; or it was leaving through
-/// that border at the last frame and its box still reaches it. The test of direction
-/// keeps out a walker along the bottom of the image, whose box bobs down as it strides.
+/// out through it, more across than up or down, and its centre has come that way from
+/// where it was first tracked by half its box or more; or it was leaving through that
+/// border at the last frame and its box still reaches it. Not the top or the bottom: on
+/// cdnet-highway cars leave through the top, where the road narrows into a band of far
+/// cars that moves on every frame, so a track leaving there always found a part in view
+/// and was reported on it for 104 frames. The test of direction keeps out a walker's box
+/// that bobs as it strides.
 pub fn exit_side(t: &Track, size: (usize, usize)) -> Option<Side> {
-    let (b, v, leaving) = (&t.bbox, t.velocity, t.exiting);
-    let (w, h) = (size.0 as f32, size.1 as f32);
+    let (b, v) = (&t.bbox, t.velocity);
     let reaches = |side: Side| match side {
         Side::Left => b.left <= 0.0,
-        Side::Right => b.left + b.width >= w,
-        Side::Top => b.top <= 0.0,
-        Side::Bottom => b.top + b.height >= h,
+        Side::Right => b.left + b.width >= size.0 as f32,
     };
     // Once leaving, a track keeps leaving through that border while its box reaches it:
     // the box of a walker half out of view may jump to its legs, and its velocity with it.
-    if let Some(side) = leaving.filter(|&s| reaches(s)) {
+    if let Some(side) = t.exiting.filter(|&s| reaches(s)) {
         return Some(side);
     }
-    let side = if v.0.abs() >= v.1.abs() {
-        if v.0 > EXIT_SPEED {
-            Side::Right
-        } else if v.0 < -EXIT_SPEED {
-            Side::Left
-        } else {
-            return None;
-        }
-    } else if v.1 > EXIT_SPEED {
-        Side::Bottom
-    } else if v.1 < -EXIT_SPEED {
-        Side::Top
+    if v.0.abs() < v.1.abs() {
+        return None;
+    }
+    let side = if v.0 > EXIT_SPEED {
+        Side::Right
+    } else if v.0 < -EXIT_SPEED {
+        Side::Left
     } else {
         return None;
     };
     // And it has come that way since it was first tracked: a walker coming into view in
     // a group may move back out for a frame as the group's region changes.
-    let (cx, cy) = b.centre();
-    let (dx, dy) = (cx - t.origin.0, cy - t.origin.1);
+    let dx = b.centre().0 - t.origin.0;
     let come = match side {
         Side::Left => dx < -0.5 * b.width,
         Side::Right => dx > 0.5 * b.width,
-        Side::Top => dy < -0.5 * b.height,
-        Side::Bottom => dy > 0.5 * b.height,
     };
     (come && reaches(side)).then_some(side)
 }
@@ -475,12 +465,9 @@ pub fn part_in_view(
     regions: &[Region],
     size: (usize, usize),
 ) -> Option<usize> {
-    let (w, h) = (size.0 as u32, size.1 as u32);
     let reaches = |r: &Region| match side {
         Side::Left => r.x0 == 0,
-        Side::Right => r.x1 >= w,
-        Side::Top => r.y0 == 0,
-        Side::Bottom => r.y1 >= h,
+        Side::Right => r.x1 as usize >= size.0,
     };
     regions
         .iter()
@@ -488,7 +475,7 @@ pub fn part_in_view(
         .filter(|(_, r)| r.is_moving() && reaches(r))
         .map(|(i, r)| {
             let rb = FBox::of_region(r);
-            (i, rb.overlap(b) / rb.area().min(b.area()).max(1.0))
+            (i, rb.overlap(b) / rb.area().max(1.0))
         })
         .filter(|&(_, share)| share >= 0.5)
         .max_by(|a, b| a.1.total_cmp(&b.1))
@@ -1778,11 +1765,13 @@ mod tests {
         assert_eq!(exit_side(&w, size), None);
         w.origin = (60.0, 170.0);
         assert_eq!(exit_side(&w, size), Some(Side::Left));
-        // A walker along the bottom, whose box bobs down as it strides, is not leaving
-        // through the bottom: it goes more across than down.
-        let mut b = track_on(3, Human, region(60, 180, 80, 240, 300), (1.2, 0.8));
-        b.bbox = fbox(100.0, 180.0, 20.0, 60.0);
-        b.origin = (70.0, 150.0);
+        // A track going more down than across is not leaving through a side; nor,
+        // through the top or the bottom, is any track.
+        w.velocity = (-1.0, 1.5);
+        assert_eq!(exit_side(&w, size), None);
+        let mut b = track_on(3, Vehicle, region(60, 180, 80, 240, 300), (0.0, 3.0));
+        b.bbox = fbox(100.0, 180.0, 40.0, 60.0);
+        b.origin = (120.0, 100.0);
         assert_eq!(exit_side(&b, size), None);
     }
 

@@ -313,11 +313,8 @@ pub fn best_match(
                 left: l,
                 top: tp,
                 region: Some(i),
-                regrow: false,
                 inside,
-                lone: false,
-                shed: false,
-                exit: false,
+                ..Match::default()
             };
         }
     }
@@ -326,12 +323,7 @@ pub fn best_match(
         score: s0,
         left: l0,
         top: t0,
-        region: None,
-        regrow: false,
-        inside: false,
-        lone: false,
-        shed: false,
-        exit: false,
+        ..Match::default()
     };
     if vigil && speed > 0.5 {
         let (s, l, tp) = search.search(from.0, from.1, tc.search_radius);
@@ -340,12 +332,7 @@ pub fn best_match(
                 score: s,
                 left: l,
                 top: tp,
-                region: None,
-                regrow: false,
-                inside: false,
-                lone: false,
-                shed: false,
-                exit: false,
+                ..Match::default()
             };
         }
     }
@@ -412,6 +399,17 @@ pub enum Side {
     Right,
 }
 
+impl Side {
+    /// Whether a span `left..right` reaches this border of an image `width` wide (or
+    /// goes past it).
+    fn reached(self, left: f32, right: f32, width: usize) -> bool {
+        match self {
+            Side::Left => left <= 0.0,
+            Side::Right => right >= width as f32,
+        }
+    }
+}
+
 /// The side border track `t` is leaving through (rule 47 of docs/core.md;
 /// `tracking.exit_regions`): its box reaches or passes that border, its velocity points
 /// out through it, more across than up or down, and its centre has come that way from
@@ -423,10 +421,7 @@ pub enum Side {
 /// that bobs as it strides.
 pub fn exit_side(t: &Track, size: (usize, usize)) -> Option<Side> {
     let (b, v) = (&t.bbox, t.velocity);
-    let reaches = |side: Side| match side {
-        Side::Left => b.left <= 0.0,
-        Side::Right => b.left + b.width >= size.0 as f32,
-    };
+    let reaches = |side: Side| side.reached(b.left, b.left + b.width, size.0);
     // Once leaving, a track keeps leaving through that border while its box reaches it:
     // the box of a walker half out of view may jump to its legs, and its velocity with it.
     if let Some(side) = t.exiting.filter(|&s| reaches(s)) {
@@ -465,10 +460,7 @@ pub fn part_in_view(
     regions: &[Region],
     size: (usize, usize),
 ) -> Option<usize> {
-    let reaches = |r: &Region| match side {
-        Side::Left => r.x0 == 0,
-        Side::Right => r.x1 as usize >= size.0,
-    };
+    let reaches = |r: &Region| side.reached(r.x0 as f32, r.x1 as f32, size.0);
     regions
         .iter()
         .enumerate()
@@ -612,11 +604,8 @@ pub fn lone_match(t: &Track, r: usize, region: &Region, score: f32) -> Match {
         left: (cx - t.template.width as f32 / 2.0).round() as i32,
         top: (cy - t.template.height as f32 / 2.0).round() as i32,
         region: Some(r),
-        regrow: false,
-        inside: false,
         lone: true,
-        shed: false,
-        exit: false,
+        ..Match::default()
     }
 }
 

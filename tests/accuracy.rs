@@ -306,6 +306,38 @@ fn a_car_leaving_is_tracked_until_it_has_gone() {
     assert!(without.0 < 6, "without rule 47: {without:?}");
 }
 
+/// Pedestrian-crossing seed 109: a walker crossing right to left near the camera, its feet
+/// and contact shadow on the bottom rows of the image. For three frames its region was its
+/// legs, the box slid down with the template to 9 px below the image, and rule 27 took the
+/// walker for leaving through the bottom: the track was lost mid-image and a second id
+/// took the walker from frame 81. Rule 48 asks a track leaving through the top or the
+/// bottom to have come that way by half its height; this one had come 10 px down in 60
+/// frames. Every box on the walker is one id now.
+#[test]
+fn a_walker_crossing_near_the_bottom_keeps_its_id() {
+    let r = run_scene(
+        "pedestrian-crossing",
+        109,
+        &CoreConfig::default(),
+        &ClassifierModel::builtin(),
+    );
+    let mut ids: Vec<u64> = r
+        .pred
+        .iter()
+        .filter(|p| {
+            let walker = r.gt.iter().find(|g| g.frame == p.frame).map(|g| g.bbox);
+            walker.is_some_and(|w| p.bbox.iou(&w) >= 0.5)
+        })
+        .map(|p| p.id)
+        .collect();
+    let matched = ids.len();
+    ids.sort_unstable();
+    ids.dedup();
+    println!("pedestrian-crossing 109: {matched} boxes on the walker, ids {ids:?}");
+    assert_eq!(ids.len(), 1, "ids on the walker: {ids:?}");
+    assert!(matched >= 70, "{matched} boxes on the walker");
+}
+
 /// Not a check: the diagnosis table (`tests/accuracy_support/diagnose.rs`), run on demand:
 /// `VIGIL_SEEDS=101,102,103 cargo test --test accuracy -- --ignored --nocapture diagnose`.
 #[test]

@@ -860,7 +860,8 @@ impl Core {
             // not applied below and claims no region.
             let exit = vigil && m.score >= tc.ncc_min;
             let moved = (m.left - t.tpl_left, m.top - t.tpl_top);
-            if exit && track::turns_back_at_border(&t.bbox, t.velocity, moved, size, tc.exit_turn) {
+            let (v, came) = (t.velocity, t.came());
+            if exit && track::turns_back_at_border(&t.bbox, v, came, moved, size, tc.exit_turn) {
                 self.tracks[i].lost = true;
                 i += 1;
                 continue;

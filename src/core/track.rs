@@ -374,9 +374,16 @@ const EXIT_SHARE: f32 = 0.1;
 /// whatever moves at the border then outscores them: on mixed-traffic seed 201 a walker's
 /// track leaving at the left took the region of a car entering there and rode it across
 /// the image for 19 frames, claiming it, so the car was never tracked.
+///
+/// Through the top or the bottom the box's centre must also have come that way by half
+/// the box's height since the track was first tracked (`came`, the centre less the
+/// first one; rule 48): a walker crossing near the camera, whose region lost its upper
+/// body for a few frames, had its box slide down past the bottom of the image with the
+/// template, and was lost there though it had walked across, not down.
 pub fn turns_back_at_border(
     b: &FBox,
     v: (f32, f32),
+    came: (f32, f32),
     moved: (i32, i32),
     size: (usize, usize),
     turn: f32,
@@ -385,11 +392,16 @@ pub fn turns_back_at_border(
     let (dx, dy) = (moved.0 as f32, moved.1 as f32);
     let (w, h) = (size.0 as f32, size.1 as f32);
     let beyond = |out: f32, side: f32| out > EXIT_SHARE * side;
+    let came_down = came.1 > 0.5 * b.height;
+    let came_up = came.1 < -0.5 * b.height;
     turn > 0.0
         && ((vx < -EXIT_SPEED && beyond(-b.left, b.width) && dx > turn)
             || (vx > EXIT_SPEED && beyond(b.left + b.width - w, b.width) && dx < -turn)
-            || (vy < -EXIT_SPEED && beyond(-b.top, b.height) && dy > turn)
-            || (vy > EXIT_SPEED && beyond(b.top + b.height - h, b.height) && dy < -turn))
+            || (vy < -EXIT_SPEED && beyond(-b.top, b.height) && dy > turn && came_up)
+            || (vy > EXIT_SPEED
+                && beyond(b.top + b.height - h, b.height)
+                && dy < -turn
+                && came_down))
 }
 
 /// A side border of the image, one a target leaves through (rule 47).
@@ -439,7 +451,7 @@ pub fn exit_side(t: &Track, size: (usize, usize)) -> Option<Side> {
     };
     // And it has come that way since it was first tracked: a walker coming into view in
     // a group may move back out for a frame as the group's region changes.
-    let dx = b.centre().0 - t.origin.0;
+    let dx = t.came().0;
     let come = match side {
         Side::Left => dx < -0.5 * b.width,
         Side::Right => dx > 0.5 * b.width,
@@ -955,6 +967,12 @@ impl Track {
         track
     }
 
+    /// How far the box's centre has come from where the target was first tracked (px).
+    pub fn came(&self) -> (f32, f32) {
+        let (cx, cy) = self.bbox.centre();
+        (cx - self.origin.0, cy - self.origin.1)
+    }
+
     /// True when the centre is now at least `reach` px from where the target was first
     /// tracked and each of its last `steps` steps moved at least `min` px along the net
     /// direction of those steps: a target going somewhere, not a fragment of foliage whose
@@ -965,7 +983,6 @@ impl Track {
         }
         let back =
             |k: usize| self.trajectory[(self.traj_next + TRAJECTORY_LEN - 1 - k) % TRAJECTORY_LEN];
-        let (cx, cy) = self.bbox.centre();
         let (first, last) = (back(steps), back(0));
         let (nx, ny) = (last.x - first.x, last.y - first.y);
         let net = nx.hypot(ny);
@@ -973,9 +990,8 @@ impl Track {
             let (p, q) = (back(k + 1), back(k));
             ((q.x - p.x) * nx + (q.y - p.y) * ny) / net
         };
-        (cx - self.origin.0).hypot(cy - self.origin.1) >= reach
-            && net > 0.0
-            && (0..steps).all(|k| along(k) >= min)
+        let (dx, dy) = self.came();
+        dx.hypot(dy) >= reach && net > 0.0 && (0..steps).all(|k| along(k) >= min)
     }
 
     fn push_trajectory(&mut self) {
@@ -1136,15 +1152,14 @@ impl Track {
     /// its first frames, and then jitter in place for as long as the tree sways.
     fn sways_in_place(&mut self, tc: &TrackingConfig) -> bool {
         self.tracked = self.tracked.saturating_add(1);
-        let (cx, cy) = self.bbox.centre();
-        self.reach = self
-            .reach
-            .max((cx - self.origin.0).hypot(cy - self.origin.1));
+        let (dx, dy) = self.came();
+        self.reach = self.reach.max(dx.hypot(dy));
         let n = tc.min_reach_frames;
         if n == 0 || self.tracked % n != 0 {
             return false;
         }
         let r = tc.min_reach * self.image_size.0;
+        let (cx, cy) = self.bbox.centre();
         let (px, py) = std::mem::replace(&mut self.checkpoint, (cx, cy));
         let stuck = if self.tracked == n {
             self.reach < r
@@ -1500,37 +1515,70 @@ mod tests {
         // Mixed-traffic seed 201: a walker's 34 x 57 box, 17.5 px beyond the left border,
         // moving left at 3.7 px per frame; the match would move its template 24 px right,
         // onto the car entering there.
-        let (size, v) = ((320, 240), (-3.7, 0.0));
+        let (size, v, across) = ((320, 240), (-3.7, 0.0), (-150.0, 0.0));
         let b = fbox(-17.5, 143.0, 34.0, 57.0);
-        assert!(turns_back_at_border(&b, v, (24, 0), size, 2.0));
+        assert!(turns_back_at_border(&b, v, across, (24, 0), size, 2.0));
         // Moving on out, or back by no more than `turn`, or with the rule off: not.
-        assert!(!turns_back_at_border(&b, v, (-4, 0), size, 2.0));
-        assert!(!turns_back_at_border(&b, v, (2, 0), size, 2.0));
-        assert!(!turns_back_at_border(&b, v, (24, 0), size, 0.0));
+        assert!(!turns_back_at_border(&b, v, across, (-4, 0), size, 2.0));
+        assert!(!turns_back_at_border(&b, v, across, (2, 0), size, 2.0));
+        assert!(!turns_back_at_border(&b, v, across, (24, 0), size, 0.0));
         // Not beyond the border by a tenth of its width, or not moving out: not leaving.
         let edge = fbox(-3.0, 143.0, 34.0, 57.0);
-        assert!(!turns_back_at_border(&edge, v, (24, 0), size, 2.0));
-        assert!(!turns_back_at_border(&b, (0.3, 0.0), (24, 0), size, 2.0));
-        // The same at the other three borders.
-        let right = fbox(303.5, 143.0, 34.0, 57.0);
-        assert!(turns_back_at_border(
-            &right,
-            (3.7, 0.0),
-            (-24, 0),
+        assert!(!turns_back_at_border(&edge, v, across, (24, 0), size, 2.0));
+        assert!(!turns_back_at_border(
+            &b,
+            (0.3, 0.0),
+            across,
+            (24, 0),
             size,
             2.0
         ));
+        // The same at the other three borders; through the top and the bottom, for a
+        // track that has come that way by half its height.
+        let right = fbox(303.5, 143.0, 34.0, 57.0);
+        let (v, came) = ((3.7, 0.0), (150.0, 0.0));
+        assert!(turns_back_at_border(&right, v, came, (-24, 0), size, 2.0));
         let top = fbox(100.0, -10.0, 34.0, 57.0);
-        assert!(turns_back_at_border(&top, (0.0, -2.0), (0, 5), size, 2.0));
+        let (v, came) = ((0.0, -2.0), (0.0, -40.0));
+        assert!(turns_back_at_border(&top, v, came, (0, 5), size, 2.0));
         // A walker's feet touching the bottom while its box jitters is not leaving
         // (pedestrians-occlusion seed 201: 3 px of a 77 px box below the image).
+        let (v, came) = ((0.0, 2.0), (0.0, 60.0));
         let feet = fbox(99.0, 166.0, 37.0, 77.0);
-        assert!(!turns_back_at_border(&feet, (0.0, 2.0), (0, -4), size, 2.0));
+        assert!(!turns_back_at_border(&feet, v, came, (0, -4), size, 2.0));
         let bottom = fbox(99.0, 200.0, 37.0, 77.0);
+        assert!(turns_back_at_border(&bottom, v, came, (0, -4), size, 2.0));
+        // Rule 48, pedestrian-crossing seed 109: a walker crossing right to left near the
+        // camera, whose region was its legs for three frames; its box slid down with the
+        // template to 9 px below the image. Its centre is 10.5 px below where it was
+        // first tracked, under half its 73 px height: it walked across, not down.
+        let slid = fbox(72.5, 176.0, 43.0, 73.0);
+        let (v, came) = ((-2.2, 5.9), (-208.5, 10.5));
+        assert!(!turns_back_at_border(&slid, v, came, (0, -5), size, 2.0));
         assert!(turns_back_at_border(
-            &bottom,
-            (0.0, 2.0),
-            (0, -4),
+            &slid,
+            v,
+            (-208.5, 40.0),
+            (0, -5),
+            size,
+            2.0
+        ));
+        // And through the top the same, the other way.
+        let risen = fbox(72.5, -9.0, 43.0, 73.0);
+        let v = (-2.2, -5.9);
+        assert!(!turns_back_at_border(
+            &risen,
+            v,
+            (-208.5, -10.5),
+            (0, 5),
+            size,
+            2.0
+        ));
+        assert!(turns_back_at_border(
+            &risen,
+            v,
+            (-208.5, -40.0),
+            (0, 5),
             size,
             2.0
         ));

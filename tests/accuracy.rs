@@ -11,7 +11,7 @@ use std::collections::BTreeSet;
 
 use accuracy_support::{SCENES, SceneRun, run_scene};
 use vigil::core::{ClassifierModel, CoreConfig};
-use vigil::mot::CLASS_VEHICLE;
+use vigil::mot::{CLASS_VEHICLE, GtRow, PredRow};
 
 const HELD_OUT: [u64; 2] = [201, 202];
 
@@ -321,21 +321,45 @@ fn a_walker_crossing_near_the_bottom_keeps_its_id() {
         &CoreConfig::default(),
         &ClassifierModel::builtin(),
     );
-    let mut ids: Vec<u64> = r
-        .pred
-        .iter()
-        .filter(|p| {
-            let walker = r.gt.iter().find(|g| g.frame == p.frame).map(|g| g.bbox);
-            walker.is_some_and(|w| p.bbox.iou(&w) >= 0.5)
-        })
-        .map(|p| p.id)
-        .collect();
-    let matched = ids.len();
-    ids.sort_unstable();
-    ids.dedup();
+    let (matched, ids) = matched_ids(&r, |_| true);
     println!("pedestrian-crossing 109: {matched} boxes on the walker, ids {ids:?}");
     assert_eq!(ids.len(), 1, "ids on the walker: {ids:?}");
     assert!(matched >= 70, "{matched} boxes on the walker");
+}
+
+/// Car-stops seed 127: the car comes into view at the left border and stops there with a
+/// third of it in view, for 95 frames, before it drives on. Its region, under its contact
+/// shadow, is too tall for its width to vote vehicle while it is cut by the border, so
+/// its track kept the box it was made with, had no motion support, and was lost at frame
+/// 64 once its box, smaller than the car, let the rest be learnt into the background; the
+/// car drove off under a second id. With rule 49 the track takes the part of the car in
+/// view: every frame the car is at least 30 % in view, it is matched at IoU 0.5, by one id.
+#[test]
+fn a_car_stopped_half_in_view_keeps_its_track() {
+    let r = run_scene(
+        "car-stops",
+        127,
+        &CoreConfig::default(),
+        &ClassifierModel::builtin(),
+    );
+    let car = |g: &GtRow| g.class == CLASS_VEHICLE && g.visibility >= 0.3;
+    let frames = r.gt.iter().filter(|g| car(g)).count();
+    let (matched, ids) = matched_ids(&r, car);
+    println!("car-stops 127: car matched on {matched} of {frames} frames, ids {ids:?}");
+    assert!(frames > 100);
+    assert_eq!(matched, frames);
+    assert_eq!(ids.len(), 1, "ids on the car: {ids:?}");
+}
+
+/// Over the ground-truth rows `which` picks, on how many a reported box pairs at IoU 0.5,
+/// and the ids of those boxes.
+fn matched_ids(r: &SceneRun, which: impl Fn(&GtRow) -> bool) -> (usize, BTreeSet<u64>) {
+    let on = |g: &GtRow| {
+        let pair = |p: &&PredRow| p.frame == g.frame && p.bbox.iou(&g.bbox) >= 0.5;
+        r.pred.iter().find(pair).map(|p| p.id)
+    };
+    let ids: Vec<u64> = r.gt.iter().filter(|g| which(g)).filter_map(on).collect();
+    (ids.len(), ids.into_iter().collect())
 }
 
 /// Not a check: the diagnosis table (`tests/accuracy_support/diagnose.rs`), run on demand:

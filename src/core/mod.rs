@@ -917,8 +917,9 @@ impl Core {
                 let (regions, votes) = (&self.regions, &self.votes);
                 let theirs = |r: usize| centred_in_another(&self.tracks, i, &regions[r]);
                 let bbox = &self.tracks[i].bbox;
-                m.region =
-                    track::vehicle_whole(&at, bbox, regions, votes, growth).filter(|&r| !theirs(r));
+                let width = self.buf.width;
+                m.region = track::vehicle_whole(&at, bbox, regions, votes, growth, width)
+                    .filter(|&r| !theirs(r));
                 m.regrow = m.region.is_some();
             }
             if vigil && m.region.is_none() && m.score >= tc.ncc_min {

@@ -651,19 +651,48 @@ pub fn regrowth_region(
     holding_region(at, class, max_growth * peak_area, regions, votes, |_| true)
 }
 
+/// How much taller than a car's track a part of the car in view, cut by a side of the
+/// image, may be (rule 49): a car coming into view grows in width, not in height, and its
+/// contact shadow adds a few rows; a side-cut region much taller than the car is the car
+/// merged with a walker (mixed-traffic seed 301: a 97 x 94 region over a 35 px car).
+const CUT_PART_MAX_HEIGHT: f32 = 1.25;
+
 /// Rule 37: the region a vehicle track whose template matched no region grows to: a
 /// moving region that votes vehicle, is wider than tall, holds the template's matched box
-/// `at` and is at most `max_growth` x the track's box `bbox`.
+/// `at` and is at most `max_growth` x the track's box `bbox`. Rule 49: failing one, a
+/// region cut by the left or right border of an image `width` wide that votes nothing
+/// (rule 5: a car half in view stands like a person), is otherwise the same and is no
+/// more than [`CUT_PART_MAX_HEIGHT`] x the box's height: the part of the car in view. On
+/// car-stops seed 127 a car came into view at the left border under its contact shadow,
+/// its region 47 rows for the car's 40, too tall to vote vehicle; its track kept the 40 px
+/// box it was made with while the car drove on into view, so it had no region, no motion
+/// support from frame 45 and, once the car had stopped half in view, no frozen box over
+/// the car's part outside it. That part was learnt into the background, the box jumped to
+/// what was left and never counted as stopped, and the track was lost at frame 64; the car
+/// was missed for 95 frames, until it drove off under a second id.
 pub fn vehicle_whole(
     at: &FBox,
     bbox: &FBox,
     regions: &[Region],
     votes: &[Option<TargetClass>],
     max_growth: f32,
+    width: usize,
 ) -> Option<usize> {
     let max_area = max_growth * bbox.area();
     let wide = |r: &Region| r.width() > r.height();
-    holding_region(at, TargetClass::Vehicle, max_area, regions, votes, wide)
+    holding_region(at, TargetClass::Vehicle, max_area, regions, votes, wide).or_else(|| {
+        regions.iter().zip(votes).position(|(r, vote)| {
+            let b = FBox::of_region(r);
+            let side_cut = r.x0 == 0 || r.x1 as usize >= width;
+            side_cut
+                && vote.is_none()
+                && r.is_moving()
+                && wide(r)
+                && b.height <= CUT_PART_MAX_HEIGHT * bbox.height
+                && b.area() <= max_area
+                && holds(&b, at)
+        })
+    })
 }
 
 /// The first moving region that votes `class`, is at most `max_area`, holds `at` and is
@@ -1495,7 +1524,7 @@ mod tests {
         };
         let car = region(58, 132, 196, 179, 1000);
         let grown = |r: Region, vote, growth| {
-            vehicle_whole(&bbox, &bbox, &[r], &[Some(vote)], growth).is_some()
+            vehicle_whole(&bbox, &bbox, &[r], &[Some(vote)], growth, 320).is_some()
         };
         assert!(grown(car, Vehicle, 6.0));
         // Larger than allowed (3.5 x the box), another class's, taller than wide, or
@@ -1508,6 +1537,38 @@ mod tests {
         let mut ghost = car;
         ghost.support = 0;
         assert!(!grown(ghost, Vehicle, 6.0));
+    }
+
+    #[test]
+    fn a_vehicle_track_grows_to_the_part_of_its_car_in_view() {
+        // Car-stops seed 127, frame 45: a car's track 40 x 37 at the left border, its 34 x
+        // 31 template matched at 11, 146, inside the car's region, 0..44 x 136..178, which
+        // votes nothing (cut by the border, 42 rows for 44 columns).
+        let bbox = fbox(0.0, 141.0, 40.0, 37.0);
+        let at = fbox(11.0, 146.0, 34.0, 31.0);
+        let part = region(0, 136, 44, 178, 800);
+        let grown = |r: Region, vote: Option<TargetClass>| {
+            vehicle_whole(&at, &bbox, &[r], &[vote], 6.0, 320) == Some(0)
+        };
+        assert!(grown(part, None));
+        // The same at the right border.
+        let (bbox_r, at_r) = (
+            fbox(280.0, 141.0, 40.0, 37.0),
+            fbox(275.0, 146.0, 34.0, 31.0),
+        );
+        let part_r = region(276, 136, 320, 178, 800);
+        assert!(vehicle_whole(&at_r, &bbox_r, &[part_r], &[None], 6.0, 320).is_some());
+        // Not cut by a side, a vote of another class, not holding the match, taller than
+        // 1.25 x the box (the car merged with a walker), larger than the growth allows, or
+        // a ghost: the box stays.
+        assert!(!grown(region(2, 136, 46, 178, 800), None));
+        assert!(!grown(part, Some(TargetClass::Human)));
+        assert!(!grown(region(0, 136, 30, 178, 800), None));
+        assert!(!grown(region(0, 120, 60, 178, 800), None));
+        assert!(vehicle_whole(&at, &bbox, &[part], &[None], 1.2, 320).is_none());
+        let mut ghost = part;
+        ghost.support = 0;
+        assert!(!grown(ghost, None));
     }
 
     #[test]

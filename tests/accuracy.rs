@@ -351,6 +351,27 @@ fn a_car_stopped_half_in_view_keeps_its_track() {
     assert_eq!(ids.len(), 1, "ids on the car: {ids:?}");
 }
 
+/// Behind-pole seed 108 (a tuning seed): a walker 7-15 px wide walks left past a wall whose
+/// pattern its template, mostly background, matches about as well as the walker. From
+/// frame 106 the best match where the template was stepped it 4-6 px back, right, onto
+/// the wall, while the walker's region went on left; the track sat there, reported on the
+/// wall, until a new one took the walker, and this happened again along the wall. With
+/// rule 50 (`tracking.step_back`) a person track that would step back against its motion
+/// takes its region's match instead: fewer false boxes, fewer identity switches.
+#[test]
+fn a_walker_does_not_step_back_onto_the_wall_behind_it() {
+    let run = |step_back: f32| {
+        let mut config = CoreConfig::default();
+        config.tracking.step_back = step_back;
+        let c = run_scene("behind-pole", 108, &config, &ClassifierModel::builtin()).counts;
+        (c.fp, c.idsw, c.summary().mota)
+    };
+    let (with, without) = (run(2.0), run(0.0));
+    println!("behind-pole 108: false boxes, switches, MOTA {with:?} ({without:?} without rule 50)");
+    assert!(with.0 + 30 <= without.0, "{with:?} against {without:?}");
+    assert!(with.1 < without.1, "{with:?} against {without:?}");
+}
+
 /// Over the ground-truth rows `which` picks, on how many a reported box pairs at IoU 0.5,
 /// and the ids of those boxes.
 fn matched_ids(r: &SceneRun, which: impl Fn(&GtRow) -> bool) -> (usize, BTreeSet<u64>) {

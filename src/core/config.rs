@@ -592,6 +592,14 @@ pub struct TrackingConfig {
     /// was in view. Not the top or the bottom: a road's far end is a band of traffic that
     /// moves on every frame, and a track leaving there never ended.
     pub exit_regions: bool,
+    /// A person track moving over 0.5 px a frame whose best match where it was (R_n(0))
+    /// or where its velocity puts it would move its template back, against that velocity,
+    /// by more than this many px takes its best region's match instead, when that scores
+    /// `ncc_min` (rule 50; vigil mode; 0 disables). A walker's template holds the
+    /// background around a figure a few px wide, and behind it a wall's pattern can
+    /// match as well as the walker: the template stepped back onto it, away from the
+    /// walker, and the track lost the walker for frames at a time.
+    pub step_back: f32,
 }
 
 impl TrackingConfig {
@@ -643,6 +651,7 @@ impl Default for TrackingConfig {
             shed_frames: 3,
             shed_speed: 0.1,
             exit_regions: true,
+            step_back: 2.0,
         }
     }
 }
@@ -1000,6 +1009,11 @@ impl CoreConfig {
         check(
             t.exit_turn.is_finite() && t.exit_turn >= 0.0,
             "tracking.exit_turn",
+            "must be 0 or more px (0 disables)",
+        );
+        check(
+            t.step_back.is_finite() && t.step_back >= 0.0,
+            "tracking.step_back",
             "must be 0 or more px (0 disables)",
         );
         check(

@@ -337,14 +337,31 @@ pub fn best_match(
         }
     }
     let margin = if vigil { 0.1 } else { 0.0 };
+    // Rule 50: a walker does not step back; a match that would take its template back
+    // against its motion is on the background behind it.
+    let moved = (r0.left - t.tpl_left, r0.top - t.tpl_top);
+    let back = person && steps_back(moved, t.velocity, tc.step_back);
     if best_region.region.is_some()
-        && best_region.score >= r0.score - margin
+        && (best_region.score >= r0.score - margin || back)
         && (!vigil || best_region.score >= tc.ncc_min)
     {
         best_region
     } else {
         r0
     }
+}
+
+/// The least speed, px per frame, at which a track's step back is judged (rule 50): a
+/// slower track's velocity points anywhere its box jitters.
+const STEP_BACK_SPEED: f32 = 0.5;
+
+/// True when a move of `moved` px takes a template back against velocity `v` by more
+/// than `limit` px (rule 50 of docs/core.md; `tracking.step_back`, 0 disables), for a track
+/// moving over [`STEP_BACK_SPEED`]: the move's component along the velocity.
+fn steps_back(moved: (i32, i32), v: (f32, f32), limit: f32) -> bool {
+    let speed = v.0.hypot(v.1);
+    let along = (moved.0 as f32 * v.0 + moved.1 as f32 * v.1) / speed.max(f32::EPSILON);
+    limit > 0.0 && speed > STEP_BACK_SPEED && along < -limit
 }
 
 /// What a region's match at `at` (the template's top left, score `score`) is worth when
@@ -1537,6 +1554,23 @@ mod tests {
         let mut ghost = car;
         ghost.support = 0;
         assert!(!grown(ghost, Vehicle, 6.0));
+    }
+
+    #[test]
+    fn a_walker_does_not_step_back() {
+        // Behind-pole seed 108, frame 106: a walker going left at 1.3 px a frame; the
+        // best match where its template was moved it 4 px right, onto the wall behind.
+        let v = (-1.3, 0.0);
+        assert!(steps_back((4, 0), v, 2.0));
+        // Forward, back by no more than 2 px, across the motion, too slow, or off: not.
+        assert!(!steps_back((-4, 0), v, 2.0));
+        assert!(!steps_back((2, 0), v, 2.0));
+        assert!(!steps_back((0, 4), v, 2.0));
+        assert!(!steps_back((4, 0), (-0.4, 0.0), 2.0));
+        assert!(!steps_back((4, 0), v, 0.0));
+        // Along a diagonal velocity, by the move's component along it.
+        assert!(steps_back((3, 3), (-1.0, -1.0), 2.0));
+        assert!(!steps_back((3, -3), (-1.0, -1.0), 2.0));
     }
 
     #[test]

@@ -51,15 +51,18 @@ const STOPPED_CAR_BAR: f64 = 0.8;
 fn runs(scene: &str) -> Vec<SceneRun> {
     HELD_OUT
         .iter()
-        .map(|&seed| {
-            run_scene(
-                scene,
-                seed,
-                &CoreConfig::default(),
-                &ClassifierModel::builtin(),
-            )
-        })
+        .map(|&seed| run_default(scene, seed))
         .collect()
+}
+
+/// One scene at one seed with the default config and the built-in model.
+fn run_default(scene: &str, seed: u64) -> SceneRun {
+    run_scene(
+        scene,
+        seed,
+        &CoreConfig::default(),
+        &ClassifierModel::builtin(),
+    )
 }
 
 #[test]
@@ -315,12 +318,7 @@ fn a_car_leaving_is_tracked_until_it_has_gone() {
 /// frames. Every box on the walker is one id now.
 #[test]
 fn a_walker_crossing_near_the_bottom_keeps_its_id() {
-    let r = run_scene(
-        "pedestrian-crossing",
-        109,
-        &CoreConfig::default(),
-        &ClassifierModel::builtin(),
-    );
+    let r = run_default("pedestrian-crossing", 109);
     let (matched, ids) = matched_ids(&r, |_| true);
     println!("pedestrian-crossing 109: {matched} boxes on the walker, ids {ids:?}");
     assert_eq!(ids.len(), 1, "ids on the walker: {ids:?}");
@@ -336,12 +334,7 @@ fn a_walker_crossing_near_the_bottom_keeps_its_id() {
 /// view: every frame the car is at least 30 % in view, it is matched at IoU 0.5, by one id.
 #[test]
 fn a_car_stopped_half_in_view_keeps_its_track() {
-    let r = run_scene(
-        "car-stops",
-        127,
-        &CoreConfig::default(),
-        &ClassifierModel::builtin(),
-    );
+    let r = run_default("car-stops", 127);
     let car = |g: &GtRow| g.class == CLASS_VEHICLE && g.visibility >= 0.3;
     let frames = r.gt.iter().filter(|g| car(g)).count();
     let (matched, ids) = matched_ids(&r, car);

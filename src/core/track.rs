@@ -665,7 +665,14 @@ pub fn regrowth_region(
     votes: &[Option<TargetClass>],
     max_growth: f32,
 ) -> Option<usize> {
-    holding_region(at, class, max_growth * peak_area, regions, votes, |_| true)
+    holding_region(
+        at,
+        Some(class),
+        max_growth * peak_area,
+        regions,
+        votes,
+        |_| true,
+    )
 }
 
 /// How much taller than a car's track a part of the car in view, cut by a side of the
@@ -697,34 +704,28 @@ pub fn vehicle_whole(
 ) -> Option<usize> {
     let max_area = max_growth * bbox.area();
     let wide = |r: &Region| r.width() > r.height();
-    holding_region(at, TargetClass::Vehicle, max_area, regions, votes, wide).or_else(|| {
-        regions.iter().zip(votes).position(|(r, vote)| {
-            let b = FBox::of_region(r);
-            let side_cut = r.x0 == 0 || r.x1 as usize >= width;
-            side_cut
-                && vote.is_none()
-                && r.is_moving()
-                && wide(r)
-                && b.height <= CUT_PART_MAX_HEIGHT * bbox.height
-                && b.area() <= max_area
-                && holds(&b, at)
-        })
-    })
+    let car = Some(TargetClass::Vehicle);
+    let part_in_view = |r: &Region| {
+        let side_cut = r.x0 == 0 || r.x1 as usize >= width;
+        side_cut && wide(r) && (r.height() as f32) <= CUT_PART_MAX_HEIGHT * bbox.height
+    };
+    holding_region(at, car, max_area, regions, votes, wide)
+        .or_else(|| holding_region(at, None, max_area, regions, votes, part_in_view))
 }
 
-/// The first moving region that votes `class`, is at most `max_area`, holds `at` and is
-/// `shaped` so.
+/// The first moving region whose vote is `vote` (`None`: it votes nothing), is at most
+/// `max_area`, holds `at` and is `shaped` so.
 fn holding_region(
     at: &FBox,
-    class: TargetClass,
+    vote: Option<TargetClass>,
     max_area: f32,
     regions: &[Region],
     votes: &[Option<TargetClass>],
     shaped: impl Fn(&Region) -> bool,
 ) -> Option<usize> {
-    regions.iter().zip(votes).position(|(r, &vote)| {
+    regions.iter().zip(votes).position(|(r, &v)| {
         let b = FBox::of_region(r);
-        r.is_moving() && vote == Some(class) && shaped(r) && b.area() <= max_area && holds(&b, at)
+        r.is_moving() && v == vote && shaped(r) && b.area() <= max_area && holds(&b, at)
     })
 }
 

@@ -26,13 +26,13 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
     ("car-crossing", 0.85, 0.85),
-    ("mixed-traffic", 0.74, 0.81),
+    ("mixed-traffic", 0.74, 0.83),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.85, 0.85),
     ("group", 0.42, 0.58),
     ("illumination-drift", 0.85, 0.85),
-    ("distant-targets", 0.67, 0.74),
+    ("distant-targets", 0.67, 0.77),
     ("light-switch", 0.85, 0.85),
 ];
 
@@ -323,6 +323,30 @@ fn a_walker_crossing_near_the_bottom_keeps_its_id() {
     println!("pedestrian-crossing 109: {matched} boxes on the walker, ids {ids:?}");
     assert_eq!(ids.len(), 1, "ids on the walker: {ids:?}");
     assert!(matched >= 70, "{matched} boxes on the walker");
+}
+
+/// Pedestrians-occlusion seed 102: the first walker passes behind the second and its track
+/// is lost for a few frames; a new track took it up under a second id (76 boxes under the
+/// first, 106 under the second). With rule 51 the new track, made where the lost one's
+/// velocity put it, takes its id back: every box on the walker is one id.
+#[test]
+fn a_walker_lost_behind_another_gets_its_id_back() {
+    let walker = |g: &GtRow| g.id == 1;
+    let r = run_default("pedestrians-occlusion", 102);
+    let (matched, ids) = matched_ids(&r, walker);
+    println!("pedestrians-occlusion 102: {matched} boxes on the walker, ids {ids:?}");
+    assert_eq!(ids.len(), 1, "ids on the walker: {ids:?}");
+    assert!(matched >= 150, "{matched} boxes on the walker");
+    let mut off = CoreConfig::default();
+    off.tracking.relink_frames = 0;
+    let r = run_scene(
+        "pedestrians-occlusion",
+        102,
+        &off,
+        &ClassifierModel::builtin(),
+    );
+    let (_, ids) = matched_ids(&r, walker);
+    assert!(ids.len() > 1, "without rule 51 the walker has ids {ids:?}");
 }
 
 /// Car-stops seed 127: the car comes into view at the left border and stops there with a

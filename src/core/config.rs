@@ -600,6 +600,15 @@ pub struct TrackingConfig {
     /// match as well as the walker: the template stepped back onto it, away from the
     /// walker, and the track lost the walker for frames at a time.
     pub step_back: f32,
+    /// A reported target lost inside the image is kept this many frames (rule 51; vigil
+    /// mode; 0 disables): a potential target of its class promoted where it would be by
+    /// now, at its pace, takes its id back, and its `target.lost` is sent only when the
+    /// frames are over with no such target. A walker passing behind another, or a car
+    /// behind a bus, was lost for a few frames and came back under a new id.
+    pub relink_frames: u32,
+    /// ...where it would be: within this many times its box's longer side, plus half a
+    /// px per frame since it was lost, of where its last velocity puts it (box sides).
+    pub relink_gate: f32,
 }
 
 impl TrackingConfig {
@@ -652,6 +661,8 @@ impl Default for TrackingConfig {
             shed_speed: 0.1,
             exit_regions: true,
             step_back: 2.0,
+            relink_frames: 15,
+            relink_gate: 2.0,
         }
     }
 }
@@ -1015,6 +1026,16 @@ impl CoreConfig {
             t.step_back.is_finite() && t.step_back >= 0.0,
             "tracking.step_back",
             "must be 0 or more px (0 disables)",
+        );
+        check(
+            t.relink_frames <= 1000,
+            "tracking.relink_frames",
+            "must be 0-1000 frames (0 disables)",
+        );
+        check(
+            t.relink_gate.is_finite() && t.relink_gate > 0.0,
+            "tracking.relink_gate",
+            "must be more than 0 box sides",
         );
         check(
             unit(t.reanchor_offset),

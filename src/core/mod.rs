@@ -183,6 +183,8 @@ pub struct Core {
     /// Where transient motion regions were dropped lately (vigil mode).
     clutter: clutter::ClutterMap,
     tracks: Vec<Track>,
+    /// Reported targets lost inside the image lately, oldest first (rule 51).
+    lost: Vec<Lost>,
     next_id: u64,
     sigma: Option<f32>,
     /// This frame's background learning rate (* 4096).
@@ -225,6 +227,7 @@ impl Core {
             next_potentials: Vec::new(),
             clutter: clutter::ClutterMap::default(),
             tracks: Vec::new(),
+            lost: Vec::new(),
             next_id: 1,
             sigma: None,
             learn_rate: 0,
@@ -1019,11 +1022,22 @@ impl Core {
                 t.lost = true;
             }
         }
+        let relink = vigil && tc.relink_frames > 0;
         for t in &self.tracks {
             if t.lost && t.reported {
                 let e = target_event(&mut self.spare_targets, EventKind::TargetLost, seq, t);
-                self.output.events.push(e);
+                // Rule 51: lost inside the image, it may come back; left it, it is gone.
+                if relink && !t.bbox.near_border(w as f32, h as f32, BORDER_PX) {
+                    self.lost.push(Lost::new(t, seq, e));
+                } else {
+                    self.output.events.push(e);
+                }
             }
+        }
+        if self.lost.len() > MAX_LOST {
+            let over = self.lost.len() - MAX_LOST;
+            let events = self.lost.drain(..over).map(|l| l.event);
+            self.output.events.extend(events);
         }
         // Lost tracks give their template buffers back for the next new track.
         let mut k = 0;
@@ -1040,6 +1054,7 @@ impl Core {
     /// Stage 4: temporal consistency of the regions no track explains (§3.1), and
     /// classification of potential targets that persisted for t_class (§3.3).
     fn consistency(&mut self, seq: u64, frame: &Frame) {
+        self.expire_lost(seq);
         let cc = &self.config.classify;
         let w = self.buf.width as f32;
         let gate_px = cc.gate * w;
@@ -1146,9 +1161,54 @@ impl Core {
         }
     }
 
+    /// Rule 51: targets lost more than `tracking.relink_frames` ago that no new target
+    /// took back are lost for good; their `target.lost` goes out now.
+    fn expire_lost(&mut self, seq: u64) {
+        let frames = u64::from(self.config.tracking.relink_frames);
+        let expired = self.lost.partition_point(|l| seq - l.seq > frames);
+        let events = self.lost.drain(..expired).map(|l| l.event);
+        self.output.events.extend(events);
+    }
+
+    /// Rule 51: the lost target a potential target of `class` continues, if any: of those
+    /// lost lately of that class, whose box is between a third and three times its box's
+    /// area, the one whose last velocity puts it nearest, within the gate.
+    fn relinked(&mut self, p: &Potential, class: TargetClass, seq: u64) -> Option<Lost> {
+        let tc = &self.config.tracking;
+        let b = FBox::of_region(&p.region);
+        let at = b.centre();
+        let mut best: Option<(usize, f32)> = None;
+        for (k, l) in self.lost.iter().enumerate() {
+            let ratio = b.area() / l.bbox.area().max(1.0);
+            if l.class != class || !(1.0 / 3.0..=3.0).contains(&ratio) {
+                continue;
+            }
+            let dt = (seq - l.seq) as f32;
+            let (cx, cy) = l.bbox.centre();
+            let (ex, ey) = (cx + l.velocity.0 * dt, cy + l.velocity.1 * dt);
+            let d = (ex - at.0).hypot(ey - at.1);
+            let gate = tc.relink_gate * l.bbox.width.max(l.bbox.height) + RELINK_DRIFT * dt;
+            if d <= gate && best.is_none_or(|(_, bd)| d < bd) {
+                best = Some((k, d));
+            }
+        }
+        best.map(|(k, _)| self.lost.remove(k))
+    }
+
     fn promote(&mut self, p: Potential, class: TargetClass, _share: f32, seq: u64, frame: &Frame) {
-        let id = self.next_id;
-        self.next_id += 1;
+        let vigil = self.config.mode == Mode::Vigil;
+        let back = if vigil && self.config.tracking.relink_frames > 0 {
+            self.relinked(&p, class, seq)
+        } else {
+            None
+        };
+        let id = match &back {
+            Some(l) => l.id,
+            None => {
+                self.next_id += 1;
+                self.next_id - 1
+            }
+        };
         let crop = self.config.tracking.motion_crop && self.config.mode == Mode::Paper;
         let template = self.spare_templates.pop().unwrap_or_default();
         let mut t = Track::new(
@@ -1161,7 +1221,6 @@ impl Core {
             template,
         );
         t.shadow = p.shadow;
-        let vigil = self.config.mode == Mode::Vigil;
         if vigil {
             let r = &p.region;
             let cc = &self.config.classify;
@@ -1185,7 +1244,15 @@ impl Core {
         if vigil {
             t.image_size = (self.buf.width as f32, self.buf.height as f32);
         }
-        if t.reported {
+        if let Some(l) = back {
+            // The target goes on: announced and reported as before, with its first frame.
+            t.reported = true;
+            t.young_map = false;
+            t.first_seq = l.first_seq;
+            if let Some(target) = l.event.target {
+                self.spare_targets.push(target);
+            }
+        } else if t.reported {
             let e = target_event(&mut self.spare_targets, EventKind::TargetNew, seq, &t);
             self.output.events.push(e);
         }
@@ -1624,6 +1691,40 @@ fn body_box_reference(
     trimmed_box(x0, y0, y1, w, left, right)
 }
 
+/// A reported target lost inside the image (rule 51): what a new target must agree with
+/// to take its id back, and its `target.lost`, held until it is lost for good.
+struct Lost {
+    id: u64,
+    class: TargetClass,
+    bbox: FBox,
+    velocity: (f32, f32),
+    first_seq: u64,
+    /// Frame it was lost on.
+    seq: u64,
+    event: Event,
+}
+
+impl Lost {
+    fn new(t: &Track, seq: u64, event: Event) -> Self {
+        Lost {
+            id: t.id,
+            class: t.class,
+            bbox: t.bbox,
+            velocity: t.velocity,
+            first_seq: t.first_seq,
+            seq,
+            event,
+        }
+    }
+}
+
+/// Lost targets kept at most for rule 51; past that the oldest is lost for good at once.
+const MAX_LOST: usize = 32;
+/// A lost target's box this near a border (px) left the image and is not kept (rule 51).
+const BORDER_PX: f32 = 2.0;
+/// Px per frame since a target was lost that rule 51's gate widens by: its pace changes.
+const RELINK_DRIFT: f32 = 0.5;
+
 /// The track as a reported [`Target`], reusing a spare target's trajectory buffer.
 fn snapshot(spare: &mut Vec<Target>, t: &Track) -> Target {
     let mut target = spare.pop().unwrap_or_else(|| Target {
@@ -1661,6 +1762,76 @@ impl Default for Core {
 mod tests {
     use super::regions::fill;
     use super::*;
+
+    /// A lost walker's box, 10 x 24 at (100, 100), going 1 px a frame to the right.
+    fn lost_walker(seq: u64) -> Lost {
+        Lost {
+            id: 7,
+            class: TargetClass::Human,
+            bbox: FBox {
+                left: 100.0,
+                top: 100.0,
+                width: 10.0,
+                height: 24.0,
+            },
+            velocity: (1.0, 0.0),
+            first_seq: 3,
+            seq,
+            event: Event {
+                kind: EventKind::TargetLost,
+                frame_seq: seq,
+                target: None,
+            },
+        }
+    }
+
+    fn potential_at(x0: u32, y0: u32, x1: u32, y1: u32) -> Potential {
+        let r = Region::filled(x0, y0, x1, y1, 10);
+        Potential::new(r, Features::default(), Some(TargetClass::Human), 0)
+    }
+
+    /// Rule 51: a potential target where the lost one would be by now, of its class and
+    /// about its size, takes its id back; one elsewhere, of another class or far another
+    /// size does not.
+    #[test]
+    fn a_new_target_where_a_lost_one_would_be_takes_its_id() {
+        let mut core = Core::default();
+        let human = TargetClass::Human;
+        // Lost on frame 50; on frame 60 it would be at x 110-120.
+        core.lost.push(lost_walker(50));
+        assert!(
+            core.relinked(&potential_at(111, 100, 121, 124), TargetClass::Vehicle, 60)
+                .is_none()
+        );
+        assert!(
+            core.relinked(&potential_at(111, 100, 113, 104), human, 60)
+                .is_none()
+        );
+        // 2 x 24 (the gate) + 0.5 x 10 = 53 px: 60 px further on is someone else.
+        assert!(
+            core.relinked(&potential_at(171, 100, 181, 124), human, 60)
+                .is_none()
+        );
+        let back = core.relinked(&potential_at(111, 100, 121, 124), human, 60);
+        assert_eq!(back.map(|l| (l.id, l.first_seq)), Some((7, 3)));
+        assert!(core.lost.is_empty(), "an id is taken back once");
+    }
+
+    /// Rule 51: a lost target's `target.lost` goes out once `relink_frames` have passed
+    /// with no target taking its id back, not before.
+    #[test]
+    fn a_lost_target_is_announced_lost_when_its_frames_are_over() {
+        let mut core = Core::default();
+        let frames = u64::from(core.config.tracking.relink_frames);
+        core.lost.push(lost_walker(50));
+        core.expire_lost(50 + frames);
+        assert!(core.output.events.is_empty());
+        assert_eq!(core.lost.len(), 1);
+        core.expire_lost(51 + frames);
+        assert_eq!(core.output.events.len(), 1);
+        assert_eq!(core.output.events[0].kind, EventKind::TargetLost);
+        assert!(core.lost.is_empty());
+    }
 
     /// Up to 640x480 every 4th and 8th row are sampled, as before; larger frames sample
     /// rows further apart and so about as many pixels (at least half as many).

@@ -91,6 +91,14 @@ impl FBox {
             && y < self.top + self.height + margin
     }
 
+    /// True when the box comes within `margin` px of a border of a `w` x `h` image.
+    pub fn near_border(&self, w: f32, h: f32, margin: f32) -> bool {
+        self.left <= margin
+            || self.top <= margin
+            || self.left + self.width >= w - margin
+            || self.top + self.height >= h - margin
+    }
+
     pub fn area(&self) -> f32 {
         self.width * self.height
     }

@@ -32,7 +32,7 @@ const FLOORS: [(&str, f64, f64); 10] = [
     ("behind-pole", 0.85, 0.85),
     ("group", 0.42, 0.58),
     ("illumination-drift", 0.85, 0.85),
-    ("distant-targets", 0.67, 0.77),
+    ("distant-targets", 0.67, 0.80),
     ("light-switch", 0.85, 0.85),
 ];
 
@@ -331,22 +331,44 @@ fn a_walker_crossing_near_the_bottom_keeps_its_id() {
 /// velocity put it, takes its id back: every box on the walker is one id.
 #[test]
 fn a_walker_lost_behind_another_gets_its_id_back() {
-    let walker = |g: &GtRow| g.id == 1;
-    let r = run_default("pedestrians-occlusion", 102);
-    let (matched, ids) = matched_ids(&r, walker);
-    println!("pedestrians-occlusion 102: {matched} boxes on the walker, ids {ids:?}");
+    let (matched, ids) = one_object_ids("pedestrians-occlusion", 102, 1, |_| {});
     assert_eq!(ids.len(), 1, "ids on the walker: {ids:?}");
     assert!(matched >= 150, "{matched} boxes on the walker");
-    let mut off = CoreConfig::default();
-    off.tracking.relink_frames = 0;
-    let r = run_scene(
-        "pedestrians-occlusion",
-        102,
-        &off,
-        &ClassifierModel::builtin(),
-    );
-    let (_, ids) = matched_ids(&r, walker);
+    let without = |c: &mut CoreConfig| c.tracking.relink_frames = 0;
+    let (_, ids) = one_object_ids("pedestrians-occlusion", 102, 1, without);
     assert!(ids.len() > 1, "without rule 51 the walker has ids {ids:?}");
+}
+
+/// Distant-targets seed 202 (held out): a walker 11 px tall is lost for a few frames and
+/// its new potential target, going 0.5 px a frame, took t_class and `min_travel` to be
+/// promoted: by then rule 51's 15 frames were over and it came back under a second id (133
+/// boxes under one, 91 under the other). Rule 52 promotes a potential target that would
+/// take a lost target's id back after 3 frames, however far it has gone: one id on all of
+/// the walker's boxes.
+#[test]
+fn a_slow_walker_lost_for_a_moment_gets_its_id_back() {
+    let (matched, ids) = one_object_ids("distant-targets", 202, 6, |_| {});
+    assert_eq!(ids.len(), 1, "ids on the walker: {ids:?}");
+    assert!(matched >= 220, "{matched} boxes on the walker");
+    let without = |c: &mut CoreConfig| c.tracking.relink_t_class = 0;
+    let (_, ids) = one_object_ids("distant-targets", 202, 6, without);
+    assert!(ids.len() > 1, "without rule 52 the walker has ids {ids:?}");
+}
+
+/// The boxes matched on ground-truth object `id` of a scene run with the default config
+/// as `change` leaves it, and the predicted ids on them.
+fn one_object_ids(
+    scene: &str,
+    seed: u64,
+    id: u64,
+    change: impl Fn(&mut CoreConfig),
+) -> (usize, BTreeSet<u64>) {
+    let mut config = CoreConfig::default();
+    change(&mut config);
+    let r = run_scene(scene, seed, &config, &ClassifierModel::builtin());
+    let (matched, ids) = matched_ids(&r, |g| g.id == id);
+    println!("{scene} {seed}: {matched} boxes on object {id}, ids {ids:?}");
+    (matched, ids)
 }
 
 /// Car-stops seed 127: the car comes into view at the left border and stops there with a

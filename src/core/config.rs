@@ -609,6 +609,10 @@ pub struct TrackingConfig {
     /// ...where it would be: within this many times its box's longer side, plus half a
     /// px per frame since it was lost, of where its last velocity puts it (box sides).
     pub relink_gate: f32,
+    /// A potential target that would take a lost target's id back (rule 51) is
+    /// classified after this many frames, not `t_class`, and need not travel
+    /// `min_travel`: it is that target seen again (rule 52; 0 disables).
+    pub relink_t_class: u32,
 }
 
 impl TrackingConfig {
@@ -663,6 +667,7 @@ impl Default for TrackingConfig {
             step_back: 2.0,
             relink_frames: 15,
             relink_gate: 2.0,
+            relink_t_class: 3,
         }
     }
 }
@@ -1036,6 +1041,11 @@ impl CoreConfig {
             t.relink_gate.is_finite() && t.relink_gate > 0.0,
             "tracking.relink_gate",
             "must be more than 0 box sides",
+        );
+        check(
+            t.relink_t_class <= 255,
+            "tracking.relink_t_class",
+            "must be 0-255 frames (0 disables)",
         );
         check(
             unit(t.reanchor_offset),

@@ -1128,6 +1128,12 @@ impl Core {
             }
         }
         std::mem::swap(&mut self.potentials, &mut self.next_potentials);
+        let tc = &self.config.tracking;
+        let relink_t_class = if vigil && tc.relink_frames > 0 {
+            tc.relink_t_class
+        } else {
+            0
+        };
         // Potential targets that have persisted for t_class are classified by their
         // histogram's peak; `other` (clutter) stays a potential target, never reported.
         let mut k = 0;
@@ -1135,7 +1141,13 @@ impl Core {
             let p = &self.potentials[k];
             let (class, share) = histogram_peak(&p.hist);
             let votes: u32 = p.hist.iter().sum();
-            let ready = p.age >= t_class && votes >= t_class.div_ceil(2);
+            // Rule 52: a potential target that would take a lost target's id back (rule
+            // 51) is that target seen again: it is classified sooner and need not travel.
+            let back = relink_t_class > 0
+                && class != TargetClass::Other
+                && self.relink_index(p, class, seq).is_some();
+            let ready = (p.age >= t_class && votes >= t_class.div_ceil(2))
+                || (back && p.age >= relink_t_class);
             // A ghost split off a target (or a stopped object nobody tracks) persists but
             // does not move: in vigil mode the region must be moving when promoted, and
             // must have moved on most of its frames.
@@ -1152,7 +1164,7 @@ impl Core {
             let travel = p.travel.max(entry);
             // Rule 34: a small target travels by its size.
             let needed = p.travel_needed(min_travel, travel_size, travel_floor);
-            if ready && moving && class != TargetClass::Other && travel >= needed {
+            if ready && moving && class != TargetClass::Other && (travel >= needed || back) {
                 let p = self.potentials.swap_remove(k);
                 self.promote(p, class, share, seq, frame);
             } else {
@@ -1174,6 +1186,12 @@ impl Core {
     /// lost lately of that class, whose box is between a third and three times its box's
     /// area, the one whose last velocity puts it nearest, within the gate.
     fn relinked(&mut self, p: &Potential, class: TargetClass, seq: u64) -> Option<Lost> {
+        self.relink_index(p, class, seq)
+            .map(|k| self.lost.remove(k))
+    }
+
+    /// [`Core::relinked`]'s choice, as an index into the lost targets.
+    fn relink_index(&self, p: &Potential, class: TargetClass, seq: u64) -> Option<usize> {
         let tc = &self.config.tracking;
         let b = FBox::of_region(&p.region);
         let at = b.centre();
@@ -1192,7 +1210,7 @@ impl Core {
                 best = Some((k, d));
             }
         }
-        best.map(|(k, _)| self.lost.remove(k))
+        best.map(|(k, _)| k)
     }
 
     fn promote(&mut self, p: Potential, class: TargetClass, _share: f32, seq: u64, frame: &Frame) {

@@ -535,3 +535,47 @@ fn a_car_coming_into_view_fast_is_announced_during_the_clutter_warm_up() {
     assert!(at_once[f].iter().all(|t| t.1 == TargetClass::Vehicle));
     assert_eq!(first_announced(&held), None, "held back by the warm-up");
 }
+
+/// A clip looped (or a camera reopened) numbers its frames from the start again: targets
+/// lost just before the frame numbers go back are held for rule 51 under later numbers
+/// than the frames that follow. Eight shapes that bounce, three times over the same 192
+/// frames, each time from frame 0, at 1280x720 (where the benches' scene first lost a
+/// target so): the core goes on and every `target.lost` goes out once.
+#[test]
+fn frames_numbered_anew_are_processed() {
+    let (w, h) = (1280, 720);
+    let k = w as f32 / W as f32;
+    let mut shapes = vec![
+        Shape::person(20.0, 150.0, 1.5),
+        Shape::person(200.0, 190.0, -1.2),
+        Shape::person(120.0, 110.0, 1.0),
+        Shape::person(280.0, 205.0, -1.6),
+        Shape::person(60.0, 90.0, 0.8),
+        Shape::car(60.0, 20.0, 2.0),
+        Shape::car(250.0, 50.0, -2.4),
+        Shape::car(150.0, 130.0, 1.8),
+    ];
+    for s in &mut shapes {
+        (s.x, s.y, s.vx) = (s.x * k, s.y * k, s.vx * k);
+        (s.w, s.h) = ((s.w as f32 * k) as u32, (s.h as f32 * k) as u32);
+        s.bounce = true;
+    }
+    let order: Vec<u32> = (0..96).chain((0..96).rev()).collect();
+    let mut core = vigil_core();
+    let mut lost = std::collections::BTreeMap::<u64, u32>::new();
+    for _ in 0..3 {
+        for (seq, &n) in order.iter().enumerate() {
+            let f = Frame::from_vec(w, h, render(w, h, &shapes, n, 3, 0), seq as u64).unwrap();
+            let out = core.process(&f, &NoStopwatch).unwrap();
+            for e in &out.events {
+                if e.kind == EventKind::TargetLost {
+                    *lost.entry(e.target.as_ref().unwrap().id).or_default() += 1;
+                }
+            }
+        }
+    }
+    assert!(
+        lost.values().all(|&n| n == 1),
+        "target.lost per id: {lost:?}"
+    );
+}

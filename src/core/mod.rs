@@ -1177,9 +1177,18 @@ impl Core {
     /// took back are lost for good; their `target.lost` goes out now.
     fn expire_lost(&mut self, seq: u64) {
         let frames = u64::from(self.config.tracking.relink_frames);
-        let expired = self.lost.partition_point(|l| seq - l.seq > frames);
-        let events = self.lost.drain(..expired).map(|l| l.event);
-        self.output.events.extend(events);
+        let mut k = 0;
+        while k < self.lost.len() {
+            let l = &self.lost[k];
+            // A source that starts again (a clip looped, a camera reopened) may number its
+            // frames anew: a target lost on a later number than this frame's is gone too.
+            if l.seq > seq || seq - l.seq > frames {
+                let l = self.lost.remove(k);
+                self.output.events.push(l.event);
+            } else {
+                k += 1;
+            }
+        }
     }
 
     /// Rule 51: the lost target a potential target of `class` continues, if any: of those
@@ -1201,7 +1210,7 @@ impl Core {
             if l.class != class || !(1.0 / 3.0..=3.0).contains(&ratio) {
                 continue;
             }
-            let dt = (seq - l.seq) as f32;
+            let dt = seq.saturating_sub(l.seq) as f32;
             let (cx, cy) = l.bbox.centre();
             let (ex, ey) = (cx + l.velocity.0 * dt, cy + l.velocity.1 * dt);
             let d = (ex - at.0).hypot(ey - at.1);
@@ -1849,6 +1858,13 @@ mod tests {
         assert_eq!(core.output.events.len(), 1);
         assert_eq!(core.output.events[0].kind, EventKind::TargetLost);
         assert!(core.lost.is_empty());
+        // Frames numbered anew (a looped clip): lost on frame 50, gone on frame 10.
+        core.lost.push(lost_walker(50));
+        core.lost.push(lost_walker(10));
+        core.expire_lost(10);
+        assert_eq!(core.lost.len(), 1);
+        assert_eq!(core.lost[0].seq, 10);
+        assert_eq!(core.output.events.len(), 2);
     }
 
     /// Up to 640x480 every 4th and 8th row are sampled, as before; larger frames sample

@@ -544,22 +544,7 @@ fn a_car_coming_into_view_fast_is_announced_during_the_clutter_warm_up() {
 #[test]
 fn frames_numbered_anew_are_processed() {
     let (w, h) = (1280, 720);
-    let k = w as f32 / W as f32;
-    let mut shapes = vec![
-        Shape::person(20.0, 150.0, 1.5),
-        Shape::person(200.0, 190.0, -1.2),
-        Shape::person(120.0, 110.0, 1.0),
-        Shape::person(280.0, 205.0, -1.6),
-        Shape::person(60.0, 90.0, 0.8),
-        Shape::car(60.0, 20.0, 2.0),
-        Shape::car(250.0, 50.0, -2.4),
-        Shape::car(150.0, 130.0, 1.8),
-    ];
-    for s in &mut shapes {
-        (s.x, s.y, s.vx) = (s.x * k, s.y * k, s.vx * k);
-        (s.w, s.h) = ((s.w as f32 * k) as u32, (s.h as f32 * k) as u32);
-        s.bounce = true;
-    }
+    let shapes = Shape::street(w);
     let order: Vec<u32> = (0..96).chain((0..96).rev()).collect();
     let mut core = vigil_core();
     let mut lost = std::collections::BTreeMap::<u64, u32>::new();

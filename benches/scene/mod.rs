@@ -26,25 +26,7 @@ impl Stopwatch for Clock {
 const FRAMES: u32 = 96;
 
 pub fn scene(w: usize, h: usize) -> Vec<Frame> {
-    let k = w as f32 / 320.0;
-    let mut shapes = vec![
-        Shape::person(20.0, 150.0, 1.5),
-        Shape::person(200.0, 190.0, -1.2),
-        Shape::person(120.0, 110.0, 1.0),
-        Shape::person(280.0, 205.0, -1.6),
-        Shape::person(60.0, 90.0, 0.8),
-        Shape::car(60.0, 20.0, 2.0),
-        Shape::car(250.0, 50.0, -2.4),
-        Shape::car(150.0, 130.0, 1.8),
-    ];
-    for s in &mut shapes {
-        s.x *= k;
-        s.y *= k;
-        s.vx *= k;
-        s.w = (s.w as f32 * k) as u32;
-        s.h = (s.h as f32 * k) as u32;
-        s.bounce = true;
-    }
+    let shapes = Shape::street(w);
     // Forward then backward, so cycling the frames is smooth motion (every target turns
     // back at once, every 96 frames).
     let order = (0..FRAMES).chain((0..FRAMES).rev());

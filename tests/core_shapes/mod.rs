@@ -59,6 +59,28 @@ impl Shape {
         }
     }
 
+    /// The benches' street of five people and three cars, all bouncing off the image
+    /// borders, laid out for a `width`-pixel-wide frame (320 is the unit).
+    pub fn street(width: usize) -> Vec<Shape> {
+        let k = width as f32 / 320.0;
+        let mut shapes = vec![
+            Shape::person(20.0, 150.0, 1.5),
+            Shape::person(200.0, 190.0, -1.2),
+            Shape::person(120.0, 110.0, 1.0),
+            Shape::person(280.0, 205.0, -1.6),
+            Shape::person(60.0, 90.0, 0.8),
+            Shape::car(60.0, 20.0, 2.0),
+            Shape::car(250.0, 50.0, -2.4),
+            Shape::car(150.0, 130.0, 1.8),
+        ];
+        for s in &mut shapes {
+            (s.x, s.y, s.vx) = (s.x * k, s.y * k, s.vx * k);
+            (s.w, s.h) = ((s.w as f32 * k) as u32, (s.h as f32 * k) as u32);
+            s.bounce = true;
+        }
+        shapes
+    }
+
     /// Top-left at frame `n`.
     pub fn position(&self, n: u32, width: usize, height: usize) -> (f32, f32) {
         let moving = match self.stop {

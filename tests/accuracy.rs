@@ -331,12 +331,8 @@ fn a_walker_crossing_near_the_bottom_keeps_its_id() {
 /// velocity put it, takes its id back: every box on the walker is one id.
 #[test]
 fn a_walker_lost_behind_another_gets_its_id_back() {
-    let (matched, ids) = one_object_ids("pedestrians-occlusion", 102, 1, |_| {});
-    assert_eq!(ids.len(), 1, "ids on the walker: {ids:?}");
-    assert!(matched >= 150, "{matched} boxes on the walker");
     let without = |c: &mut CoreConfig| c.tracking.relink_frames = 0;
-    let (_, ids) = one_object_ids("pedestrians-occlusion", 102, 1, without);
-    assert!(ids.len() > 1, "without rule 51 the walker has ids {ids:?}");
+    keeps_one_id("pedestrians-occlusion", 102, 1, 150, without);
 }
 
 /// Distant-targets seed 202 (held out): a walker 11 px tall is lost for a few frames and
@@ -347,12 +343,22 @@ fn a_walker_lost_behind_another_gets_its_id_back() {
 /// the walker's boxes.
 #[test]
 fn a_slow_walker_lost_for_a_moment_gets_its_id_back() {
-    let (matched, ids) = one_object_ids("distant-targets", 202, 6, |_| {});
-    assert_eq!(ids.len(), 1, "ids on the walker: {ids:?}");
-    assert!(matched >= 220, "{matched} boxes on the walker");
     let without = |c: &mut CoreConfig| c.tracking.relink_t_class = 0;
-    let (_, ids) = one_object_ids("distant-targets", 202, 6, without);
-    assert!(ids.len() > 1, "without rule 52 the walker has ids {ids:?}");
+    keeps_one_id("distant-targets", 202, 6, 220, without);
+}
+
+/// Ground-truth object `id` of a scene is matched on at least `boxes` frames under one
+/// id with the default config, and under more than one with `without` applied (the rule
+/// under test turned off).
+fn keeps_one_id(scene: &str, seed: u64, id: u64, boxes: usize, without: impl Fn(&mut CoreConfig)) {
+    let (matched, ids) = one_object_ids(scene, seed, id, |_| {});
+    assert_eq!(ids.len(), 1, "ids on object {id}: {ids:?}");
+    assert!(matched >= boxes, "{matched} boxes on object {id}");
+    let (_, ids) = one_object_ids(scene, seed, id, without);
+    assert!(
+        ids.len() > 1,
+        "with the rule off, object {id} has ids {ids:?}"
+    );
 }
 
 /// The boxes matched on ground-truth object `id` of a scene run with the default config

@@ -1022,7 +1022,7 @@ impl Core {
                 t.lost = true;
             }
         }
-        let relink = vigil && tc.relink_frames > 0;
+        let relink = self.relinks();
         for t in &self.tracks {
             if t.lost && t.reported {
                 let e = target_event(&mut self.spare_targets, EventKind::TargetLost, seq, t);
@@ -1128,12 +1128,8 @@ impl Core {
             }
         }
         std::mem::swap(&mut self.potentials, &mut self.next_potentials);
-        let tc = &self.config.tracking;
-        let relink_t_class = if vigil && tc.relink_frames > 0 {
-            tc.relink_t_class
-        } else {
-            0
-        };
+        let relink = self.relinks();
+        let relink_t_class = self.config.tracking.relink_t_class;
         // Potential targets that have persisted for t_class are classified by their
         // histogram's peak; `other` (clutter) stays a potential target, never reported.
         let mut k = 0;
@@ -1143,9 +1139,12 @@ impl Core {
             let votes: u32 = p.hist.iter().sum();
             // Rule 52: a potential target that would take a lost target's id back (rule
             // 51) is that target seen again: it is classified sooner and need not travel.
-            let back = relink_t_class > 0
-                && class != TargetClass::Other
-                && self.relink_index(p, class, seq).is_some();
+            let lost = if relink && class != TargetClass::Other {
+                self.relink_index(p, class, seq)
+            } else {
+                None
+            };
+            let back = relink_t_class > 0 && lost.is_some();
             let ready = (p.age >= t_class && votes >= t_class.div_ceil(2))
                 || (back && p.age >= relink_t_class);
             // A ghost split off a target (or a stopped object nobody tracks) persists but
@@ -1166,7 +1165,8 @@ impl Core {
             let needed = p.travel_needed(min_travel, travel_size, travel_floor);
             if ready && moving && class != TargetClass::Other && (travel >= needed || back) {
                 let p = self.potentials.swap_remove(k);
-                self.promote(p, class, share, seq, frame);
+                let back = lost.map(|i| self.lost.remove(i));
+                self.promote(p, class, share, back, seq, frame);
             } else {
                 k += 1;
             }
@@ -1191,15 +1191,15 @@ impl Core {
         }
     }
 
-    /// Rule 51: the lost target a potential target of `class` continues, if any: of those
-    /// lost lately of that class, whose box is between a third and three times its box's
-    /// area, the one whose last velocity puts it nearest, within the gate.
-    fn relinked(&mut self, p: &Potential, class: TargetClass, seq: u64) -> Option<Lost> {
-        self.relink_index(p, class, seq)
-            .map(|k| self.lost.remove(k))
+    /// True when lost targets are held for rule 51 (vigil mode, `relink_frames` > 0).
+    fn relinks(&self) -> bool {
+        self.config.mode == Mode::Vigil && self.config.tracking.relink_frames > 0
     }
 
-    /// [`Core::relinked`]'s choice, as an index into the lost targets.
+    /// Rule 51: the lost target a potential target of `class` continues, if any, as an
+    /// index into the lost targets: of those lost lately of that class, whose box is
+    /// between a third and three times its box's area, the one whose last velocity puts it
+    /// nearest, within the gate.
     fn relink_index(&self, p: &Potential, class: TargetClass, seq: u64) -> Option<usize> {
         let tc = &self.config.tracking;
         let b = FBox::of_region(&p.region);
@@ -1222,13 +1222,18 @@ impl Core {
         best.map(|(k, _)| k)
     }
 
-    fn promote(&mut self, p: Potential, class: TargetClass, _share: f32, seq: u64, frame: &Frame) {
+    /// Makes a track of a potential target; `back`, the lost target it continues (rule 51),
+    /// gives it its id.
+    fn promote(
+        &mut self,
+        p: Potential,
+        class: TargetClass,
+        _share: f32,
+        back: Option<Lost>,
+        seq: u64,
+        frame: &Frame,
+    ) {
         let vigil = self.config.mode == Mode::Vigil;
-        let back = if vigil && self.config.tracking.relink_frames > 0 {
-            self.relinked(&p, class, seq)
-        } else {
-            None
-        };
         let id = match &back {
             Some(l) => l.id,
             None => {
@@ -1826,22 +1831,25 @@ mod tests {
         let human = TargetClass::Human;
         // Lost on frame 50; on frame 60 it would be at x 110-120.
         core.lost.push(lost_walker(50));
-        assert!(
-            core.relinked(&potential_at(111, 100, 121, 124), TargetClass::Vehicle, 60)
-                .is_none()
+        let vehicle = TargetClass::Vehicle;
+        assert_eq!(
+            core.relink_index(&potential_at(111, 100, 121, 124), vehicle, 60),
+            None
         );
-        assert!(
-            core.relinked(&potential_at(111, 100, 113, 104), human, 60)
-                .is_none()
+        assert_eq!(
+            core.relink_index(&potential_at(111, 100, 113, 104), human, 60),
+            None
         );
         // 2 x 24 (the gate) + 0.5 x 10 = 53 px: 60 px further on is someone else.
-        assert!(
-            core.relinked(&potential_at(171, 100, 181, 124), human, 60)
-                .is_none()
+        assert_eq!(
+            core.relink_index(&potential_at(171, 100, 181, 124), human, 60),
+            None
         );
-        let back = core.relinked(&potential_at(111, 100, 121, 124), human, 60);
-        assert_eq!(back.map(|l| (l.id, l.first_seq)), Some((7, 3)));
-        assert!(core.lost.is_empty(), "an id is taken back once");
+        let back = core.relink_index(&potential_at(111, 100, 121, 124), human, 60);
+        assert_eq!(
+            back.map(|i| (core.lost[i].id, core.lost[i].first_seq)),
+            Some((7, 3))
+        );
     }
 
     /// Rule 51: a lost target's `target.lost` goes out once `relink_frames` have passed

@@ -26,11 +26,11 @@ const MOTA_IDF1_BAR: f64 = 0.85;
 const FLOORS: [(&str, f64, f64); 10] = [
     ("pedestrian-crossing", 0.85, 0.85),
     ("car-crossing", 0.85, 0.85),
-    ("mixed-traffic", 0.74, 0.83),
+    ("mixed-traffic", 0.75, 0.83),
     ("car-stops", 0.85, 0.85),
     ("pedestrians-occlusion", 0.85, 0.85),
     ("behind-pole", 0.85, 0.85),
-    ("group", 0.42, 0.58),
+    ("group", 0.50, 0.62),
     ("illumination-drift", 0.85, 0.85),
     ("distant-targets", 0.67, 0.80),
     ("light-switch", 0.85, 0.85),

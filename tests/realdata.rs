@@ -117,9 +117,11 @@ fn tud_campus_replays_every_frame_and_scores() {
 
 #[test]
 fn pets09_replays_every_frame_and_scores() {
-    // vigil mode reports the walking group here, as one box too large to pair
-    // (docs/results.md): the rows written are checked too.
-    replay_and_score("pets09-s3mf1", 107, true);
+    // vigil mode reports no target on this clip yet: the walking group it reported as one
+    // box too large to pair (57 boxes, none matched) is split between the walkers' heads
+    // since rule 53, and no piece is promoted in the clip's 107 frames (docs/results.md).
+    // Only the run and the scoring are checked.
+    replay_and_score("pets09-s3mf1", 107, false);
 }
 
 /// F-measure of `mode`'s motion image on cdnet-highway frames 470-1000.

@@ -188,14 +188,22 @@ pub struct RegionsConfig {
     /// a peak of the region's top whose prominence (its height above the lowest top
     /// between it and the nearest peak as high, or the region's side) is at least this
     /// share of the region's height; the cut is at the lowest top between two heads. Only
-    /// when every piece is classified a person and the region is not classified a vehicle
-    /// (0 disables).
+    /// when every piece is classified a person (or is a slab: `head_slab_aspect`) and the
+    /// region is not classified a vehicle (0 disables).
     pub head_prominence: f32,
     /// ...two heads are at least this share of the region's height apart (columns); of
     /// two nearer, the higher is the head.
     pub head_min_gap: f32,
     /// ...regions fewer rows high stay whole.
     pub head_min_height: u32,
+    /// ...a piece that ID(x) calls clutter is still a person when it is at least this
+    /// many times as tall as wide: the slab between two heads of people one behind the
+    /// other is a person partly hidden, thinner for its height than any lone walker
+    /// (docs/core.md, rule 53; 0: every piece must be classified a person).
+    pub head_slab_aspect: f32,
+    /// ...of a region at least this many rows high: in a shorter one a head is a few
+    /// pixels, and two walkers crossing, split into slabs as they pass, swap their tracks.
+    pub head_slab_min_height: u32,
     /// Cut the static foreground from the sides of a moving region (vigil mode): columns
     /// at a side with no moving pixel, at least this many of them, that look more like the
     /// ground beyond them than like the moving piece. A walker in view when the background
@@ -264,6 +272,8 @@ impl Default for RegionsConfig {
             head_prominence: 0.16,
             head_min_gap: 0.15,
             head_min_height: 24,
+            head_slab_aspect: 2.5,
+            head_slab_min_height: 40,
             static_min_width: 4,
             static_min_share: 0.25,
             static_margin: 1,
@@ -812,6 +822,11 @@ impl CoreConfig {
             "must be 0 to 1",
         );
         check(
+            r.head_slab_aspect >= 0.0,
+            "regions.head_slab_aspect",
+            "must be 0 or more",
+        );
+        check(
             unit(r.static_min_share),
             "regions.static_min_share",
             "must be 0 to 1",
@@ -1127,12 +1142,15 @@ mod tests {
         let mut c = CoreConfig::default();
         c.regions.head_prominence = 1.5;
         c.regions.head_min_gap = -0.1;
+        c.regions.head_slab_aspect = -1.0;
         let errs = c.validate();
-        assert_eq!(errs.len(), 2, "{errs:?}");
+        assert_eq!(errs.len(), 3, "{errs:?}");
         assert!(errs[0].starts_with("regions.head_prominence: "));
         assert!(errs[1].starts_with("regions.head_min_gap: "));
+        assert!(errs[2].starts_with("regions.head_slab_aspect: "));
         c.regions.head_prominence = 0.0;
         c.regions.head_min_gap = 0.0;
+        c.regions.head_slab_aspect = 0.0;
         assert!(c.validate().is_empty());
         let rule = CoreConfig::default().regions.head_split();
         assert_eq!(

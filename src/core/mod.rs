@@ -758,12 +758,15 @@ impl Core {
         let b = &self.buf;
         let frame_pixels = b.width * b.height;
         let model = &self.model;
-        let people =
-            |r: &Region, pieces: &[Region]| splits_into_people(model, frame_pixels, r, pieces);
+        let people = |r: &Region, pieces: &[Region], slab: SlabRule| {
+            splits_into_people(model, frame_pixels, r, pieces, slab)
+        };
         if rc.split_dip > 0.0 {
             let rule = rc.dip_split();
             self.labeller
-                .split_at_dips(&mut self.regions, Some(&b.moving), &rule, people);
+                .split_at_dips(&mut self.regions, Some(&b.moving), &rule, |r, p| {
+                    people(r, p, SlabRule::NONE)
+                });
         }
         // While the background is young, a walker in view when it was started or relearnt
         // stands beside its own ghost, and the ghost has a head too.
@@ -777,8 +780,12 @@ impl Core {
                 let on = |t: &Track| t.class == TargetClass::Vehicle && t.contains(r.cx, r.cy, 0.0);
                 tracks.iter().any(on)
             };
+            let slab = SlabRule {
+                aspect: rc.head_slab_aspect,
+                min_height: rc.head_slab_min_height,
+            };
             let walking = |r: &Region, pieces: &[Region]| {
-                !vehicle(r) && pieces.iter().all(Region::is_moving) && people(r, pieces)
+                !vehicle(r) && pieces.iter().all(Region::is_moving) && people(r, pieces, slab)
             };
             self.labeller
                 .split_at_heads(&mut self.regions, Some(&b.moving), &rule, walking);
@@ -1579,19 +1586,46 @@ fn walker_over_vehicle<'a>(
 /// A region is split only into people: every piece is classified a person, and the region
 /// itself is not classified a vehicle (a car whose bonnet is near the road's grey has a dip
 /// between its cabin and its front, and its pieces may stand like people). Pieces that are
-/// not people (two people one behind the other, a fragment of foliage) keep the region
-/// whole: a piece of clutter that looks like a person would start a false target.
+/// not people (a fragment of foliage) keep the region whole: a piece of clutter that looks
+/// like a person would start a false target. A piece that ID(x) calls clutter is a person
+/// still when it is a slab by `slab` (rule 53): the slab cut between the heads of people
+/// one behind the other is a person partly hidden.
 fn splits_into_people(
     model: &ClassifierModel,
     frame_pixels: usize,
     r: &Region,
     pieces: &[Region],
+    slab: SlabRule,
 ) -> bool {
     let class = |r: &Region| {
         let f = Features::of_region(r, frame_pixels);
         model.classify(&f)
     };
-    class(r) != TargetClass::Vehicle && pieces.iter().all(|p| class(p) == TargetClass::Human)
+    let slabs = slab.aspect > 0.0 && r.height() >= slab.min_height;
+    let slab = |p: &Region| slabs && p.height() as f32 >= slab.aspect * p.width() as f32;
+    let person = |p: &Region| match class(p) {
+        TargetClass::Human => true,
+        TargetClass::Other => slab(p),
+        TargetClass::Vehicle => false,
+    };
+    class(r) != TargetClass::Vehicle && pieces.iter().all(person)
+}
+
+/// Which pieces of a split region are people although ID(x) calls them clutter (rule 53):
+/// those at least `aspect` times as tall as wide (0: none), of a region at least
+/// `min_height` rows high.
+#[derive(Debug, Clone, Copy)]
+struct SlabRule {
+    aspect: f32,
+    min_height: u32,
+}
+
+impl SlabRule {
+    /// No piece is a slab: every one must be classified a person.
+    const NONE: SlabRule = SlabRule {
+        aspect: 0.0,
+        min_height: 0,
+    };
 }
 
 /// Regions fewer rows high keep their shadow: a distant walker's foot and its shadow
@@ -2098,7 +2132,7 @@ mod tests {
         let mut out = Vec::new();
         l.label(img, w, cfg.min_area, Some(img), &mut out);
         l.split_at_dips(&mut out, Some(img), &rule, |r, p| {
-            splits_into_people(&model, img.len(), r, p)
+            splits_into_people(&model, img.len(), r, p, SlabRule::NONE)
         });
         out
     }
@@ -2155,6 +2189,58 @@ mod tests {
         let rule = cfg.dip_split();
         l.split_at_dips(&mut out, None, &rule, |_, _| true);
         assert_eq!(out.len(), 1);
+    }
+
+    /// Three walkers in stride, one behind the other: each 8 rows higher and 18 columns on
+    /// from the one before, so their legs overlap and every column holds one of them.
+    #[test]
+    fn people_one_behind_the_other_are_split_with_the_slabs_between_their_heads() {
+        let w = 320;
+        let mut img = vec![0u8; w * 240];
+        for (x, y) in [(100, 100), (118, 92), (136, 84)] {
+            fill(&mut img, w, (x + 5, y, x + 11, y + 8)); // head
+            fill(&mut img, w, (x + 2, y + 8, x + 14, y + 30)); // torso
+            fill(&mut img, w, (x - 4, y + 30, x + 4, y + 60)); // legs in stride
+            fill(&mut img, w, (x + 12, y + 30, x + 20, y + 60));
+        }
+        let model = ClassifierModel::builtin();
+        let rule = CoreConfig::default().regions.head_split();
+        let classify = |r: &Region| model.classify(&Features::of_region(r, img.len()));
+        let split = |aspect: f32, min_height: u32| {
+            let slab = SlabRule { aspect, min_height };
+            let mut l = regions::Labeller::default();
+            let mut out = Vec::new();
+            let mut classes = Vec::new();
+            l.label(&img, w, 25, Some(&img), &mut out);
+            l.split_at_heads(&mut out, Some(&img), &rule, |r, p| {
+                classes.extend(p.iter().map(classify));
+                splits_into_people(&model, img.len(), r, p, slab)
+            });
+            let boxes: Vec<_> = out.iter().map(|r| (r.x0, r.y0, r.x1, r.y1)).collect();
+            (boxes, classes)
+        };
+        // Cut at the lowest tops between the heads, in the overlapping legs: ID(x) calls
+        // the near walker a person, the two slabs behind it (18 and 21 columns wide, 68
+        // rows high) clutter.
+        let (boxes, classes) = split(2.5, 40);
+        assert_eq!(
+            boxes,
+            [
+                (96, 100, 117, 160),
+                (117, 92, 135, 160),
+                (135, 84, 156, 152)
+            ]
+        );
+        use TargetClass::{Human, Other};
+        assert_eq!(classes, [Human, Other, Other]);
+        // Without rule 53 the slabs keep the region whole; with a thinner bound the 21
+        // columns of the far walker are too wide for a slab; a region of 76 rows is too
+        // short for slabs of regions at least 80 high.
+        let whole = [(96, 84, 156, 160)];
+        assert_eq!(split(0.0, 0).0, whole);
+        assert_eq!(split(4.0, 40).0, whole);
+        assert_eq!(split(2.5, 80).0, whole);
+        assert_eq!(split(2.5, 76).0, boxes);
     }
 
     /// A car whose bonnet is close to the road's grey: its cabin and its front are tall,

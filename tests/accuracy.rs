@@ -280,6 +280,18 @@ fn a_walker_a_car_passes_keeps_its_track() {
     );
 }
 
+/// Of `frames`, those on which a reported box pairs at IoU 0.5 with the run's first
+/// ground-truth object there (a scene with one car).
+fn frames_matched(r: &SceneRun, frames: std::ops::RangeInclusive<u64>) -> usize {
+    frames
+        .filter(|&f| {
+            let car = r.gt.iter().find(|g| g.frame == f).map(|g| g.bbox);
+            let preds = r.pred.iter().filter(|p| p.frame == f);
+            car.is_some_and(|c| preds.clone().any(|p| p.bbox.iou(&c) >= 0.5))
+        })
+        .count()
+}
+
 /// On car-crossing seed 201 the car leaves through the right border on frames 35-40. With
 /// rule 47 (`tracking.exit_regions`) its track takes the part still in view each frame, so
 /// the car is matched at IoU 0.5 on every one of them, and the track is gone once the car
@@ -291,13 +303,7 @@ fn a_car_leaving_is_tracked_until_it_has_gone() {
         let mut config = CoreConfig::default();
         config.tracking.exit_regions = exit;
         let r = run_scene("car-crossing", 201, &config, &ClassifierModel::builtin());
-        let matched = (35..=40)
-            .filter(|&f| {
-                let car = r.gt.iter().find(|g| g.frame == f).map(|g| g.bbox);
-                let preds = r.pred.iter().filter(|p| p.frame == f);
-                car.is_some_and(|c| preds.clone().any(|p| p.bbox.iou(&c) >= 0.5))
-            })
-            .count();
+        let matched = frames_matched(&r, 35..=40);
         let after = r.pred.iter().filter(|p| p.frame > 40).count();
         (matched, after)
     };
@@ -307,6 +313,29 @@ fn a_car_leaving_is_tracked_until_it_has_gone() {
     );
     assert_eq!(with, (6, 0));
     assert!(without.0 < 6, "without rule 47: {without:?}");
+}
+
+/// Car-stops seed 104: a car comes into view at the left from frame 40 and stops half in
+/// view. Rule 55 (`classify.entry_vehicle_t_class`) makes its track on frame 42 from the
+/// car's first 28 columns. Rule 54 (`tracking.entry_regions`) grows that track with the
+/// car's part in view, which stands like a person and votes so; without it the track
+/// kept its first box, slid inward with its template and was lost at frame 63, while
+/// the car stood in view. Counted: frames 42-62 with the car matched at IoU 0.5.
+#[test]
+fn a_car_classified_as_it_comes_into_view_grows_with_its_part_in_view() {
+    let entering = |regions: bool| {
+        let mut config = CoreConfig::default();
+        config.tracking.entry_regions = regions;
+        let r = run_scene("car-stops", 104, &config, &ClassifierModel::builtin());
+        frames_matched(&r, 42..=62)
+    };
+    let (with, without) = (entering(true), entering(false));
+    println!("car-stops 104: frames 42-62 matched {with} ({without} without rule 54)");
+    assert!(with >= 19, "matched on {with} of 21 frames");
+    assert!(
+        without <= 5,
+        "without rule 54, matched on {without} of 21 frames"
+    );
 }
 
 /// Pedestrian-crossing seed 109: a walker crossing right to left near the camera, its feet

@@ -517,6 +517,36 @@ fn a_car_coming_into_view_fast_is_classified_before_it_is_wholly_in_view() {
 }
 
 #[test]
+fn a_car_coming_into_view_fast_is_classified_on_its_second_fast_frame() {
+    // Rule 55: entering fast two frames running, the car need not persist for t_class; it
+    // is announced a frame sooner, as a vehicle, and its box grows with its part in view.
+    let with = |entry_t_class: u32| {
+        entering_car_targets(24, |c| {
+            c.classify.clutter_level = 0.0;
+            c.classify.entry_vehicle_t_class = entry_t_class;
+        })
+    };
+    let (early, late) = (with(2), with(0));
+    let (e, l) = (
+        first_announced(&early).unwrap(),
+        first_announced(&late).unwrap(),
+    );
+    assert_eq!((e, l), (3, 4), "announced on frame {e} against {l}");
+    assert!(
+        early[e..]
+            .iter()
+            .all(|t| t.len() == 1 && t[0].1 == TargetClass::Vehicle)
+    );
+    // The car enters 8 px a frame: its box reaches the border and gains 8 px a frame.
+    for (n, targets) in early.iter().enumerate().take(12).skip(e) {
+        let b = targets[0].2;
+        assert_eq!((b.left, b.width), (1, 19 + 8 * (n as u32 - 3)), "frame {n}");
+    }
+    // As late as the default t_class: the same track from then on.
+    assert_eq!(early[l..], late[l..]);
+}
+
+#[test]
 fn a_car_coming_into_view_fast_is_announced_during_the_clutter_warm_up() {
     // The same car entering while the clutter map is still learning (a warm-up of 40
     // frames, longer than its pass). Rule 38 announces it as soon as it is classified; the

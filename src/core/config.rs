@@ -326,6 +326,13 @@ pub struct ClassifyConfig {
     pub entry_vehicle_growth: f32,
     /// Rule 36: the least height of such a region, as a share of the frame's height.
     pub entry_growth_min_height: f32,
+    /// Rule 55: a potential target whose region comes into view fast (rule 36's evidence,
+    /// two frames running), cut by one side border, not both, and whose histogram's peak
+    /// is `vehicle` is classified once it has persisted this many frames rather than
+    /// `t_class`, when the clutter map is past its warm-up or the region's inner edge came
+    /// in by at least the width it was first seen with (vigil mode only; 0 disables, else
+    /// at least 2).
+    pub entry_vehicle_t_class: u32,
     /// ...and when it is at least this share of the image height tall: a walker's feet
     /// and contact shadow, cut off from its upper body as it enters, are as wide and flat
     /// as a car (12 rows at 240; vigil mode only).
@@ -410,6 +417,7 @@ impl Default for ClassifyConfig {
             entry_vehicle_aspect: 0.75,
             entry_vehicle_growth: 0.1,
             entry_growth_min_height: 0.1,
+            entry_vehicle_t_class: 2,
             wide_vehicle_aspect: 0.6,
             wide_vehicle_min_area: 0.027,
             entry_vehicle_min_height: 0.05,
@@ -602,6 +610,11 @@ pub struct TrackingConfig {
     /// was in view. Not the top or the bottom: a road's far end is a band of traffic that
     /// moves on every frame, and a track leaving there never ended.
     pub exit_regions: bool,
+    /// A track coming into view at the left or right border (its box reaching it, its
+    /// velocity pointing inward) whose template matched no region takes the moving region
+    /// cut by that border that holds its match's centre and is larger than its box: the
+    /// part of the target now in view, whatever it votes (rule 54; vigil mode).
+    pub entry_regions: bool,
     /// A person track moving over 0.5 px a frame whose best match where it was (R_n(0))
     /// or where its velocity puts it would move its template back, against that velocity,
     /// by more than this many px takes its best region's match instead, when that scores
@@ -674,6 +687,7 @@ impl Default for TrackingConfig {
             shed_frames: 3,
             shed_speed: 0.1,
             exit_regions: true,
+            entry_regions: true,
             step_back: 2.0,
             relink_frames: 15,
             relink_gate: 2.0,
@@ -941,6 +955,12 @@ impl CoreConfig {
             "classify.entry_growth_min_height",
             "must be 0 to 1",
         );
+        let e = self.classify.entry_vehicle_t_class;
+        check(
+            e != 1 && e <= 255,
+            "classify.entry_vehicle_t_class",
+            "must be 0 (off) or 2 to 255 (a region enters fast on its second frame at the earliest)",
+        );
         let a = self.classify.entry_vehicle_aspect;
         check(
             a.is_finite() && (0.0..=2.0).contains(&a),
@@ -1135,6 +1155,19 @@ mod tests {
         assert!(errs[0].starts_with("classify.entry_vehicle_min_height: "));
         c.classify.entry_vehicle_min_height = 0.0;
         assert!(c.validate().is_empty());
+    }
+
+    #[test]
+    fn entry_vehicle_t_class_is_0_or_at_least_2() {
+        let mut c = CoreConfig::default();
+        for (t, ok) in [(0, true), (1, false), (2, true), (255, true), (256, false)] {
+            c.classify.entry_vehicle_t_class = t;
+            let errs = c.validate();
+            assert_eq!(errs.is_empty(), ok, "{t}: {errs:?}");
+            if !ok {
+                assert!(errs[0].starts_with("classify.entry_vehicle_t_class: "));
+            }
+        }
     }
 
     #[test]

@@ -112,6 +112,14 @@ impl Potential {
         }
     }
 
+    /// Whether its inner edge came into view by at least the width it was first seen with
+    /// (rule 55): a car entering was first seen as a slice at the border; a tree's crown
+    /// cut by the border when the camera starts is as wide on its first frame as later.
+    pub fn came_in_past_first_width(&self, w: u32, h: u32) -> bool {
+        let (x0, x1) = self.start_cols;
+        self.entry_travel(w, h) >= (x1 - x0) as f32
+    }
+
     /// How far it must travel before it is classified (px; rule 34 of docs/core.md):
     /// `most`, or `size_share` x the longest side of its region if that is less, but not
     /// less than `least`. A target moves by its own size, so a distant walker 12 px tall

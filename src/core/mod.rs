@@ -932,6 +932,14 @@ impl Core {
                     .filter(|&r| !theirs(r));
                 m.regrow = m.region.is_some();
             }
+            // Rule 54: a target coming into view at a side is its part in view.
+            if vigil && tc.entry_regions && m.region.is_none() && m.score >= tc.ncc_min {
+                let (regions, width) = (&self.regions, self.buf.width);
+                let theirs = |r: usize| centred_in_another(&self.tracks, i, &regions[r]);
+                m.region = track::entry_region(&self.tracks[i], &at, regions, width)
+                    .filter(|&r| !theirs(r));
+                m.regrow = m.region.is_some();
+            }
             if vigil && m.region.is_none() && m.score >= tc.ncc_min {
                 m.region = self.tracks[i].shrink_region(&at, &self.regions, &self.votes, &tc);
                 if m.region.is_none() {
@@ -1137,6 +1145,8 @@ impl Core {
         std::mem::swap(&mut self.potentials, &mut self.next_potentials);
         let relink = self.relinks();
         let relink_t_class = self.config.tracking.relink_t_class;
+        let entry_t_class = if vigil { cc.entry_vehicle_t_class } else { 0 };
+        let warm = self.clutter.frames() >= cc.clutter_warmup;
         // Potential targets that have persisted for t_class are classified by their
         // histogram's peak; `other` (clutter) stays a potential target, never reported.
         let mut k = 0;
@@ -1152,8 +1162,18 @@ impl Core {
                 None
             };
             let back = relink_t_class > 0 && lost.is_some();
+            // Rule 55: a car coming into view fast is classified on its second such frame,
+            // at one side (on tud-campus a region across the whole width, the scene
+            // changing at once, "entered" at both and was reported a vehicle).
+            let entering_car = entry_t_class > 0
+                && p.entering_fast
+                && class == TargetClass::Vehicle
+                && p.age >= entry_t_class
+                && p.region.cut_by_one_side(wu)
+                && (warm || p.came_in_past_first_width(wu, hu));
             let ready = (p.age >= t_class && votes >= t_class.div_ceil(2))
-                || (back && p.age >= relink_t_class);
+                || (back && p.age >= relink_t_class)
+                || entering_car;
             // A ghost split off a target (or a stopped object nobody tracks) persists but
             // does not move: in vigil mode the region must be moving when promoted, and
             // must have moved on most of its frames.

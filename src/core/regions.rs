@@ -64,6 +64,11 @@ impl Region {
         x >= self.x0 as f32 && x < self.x1 as f32 && y >= self.y0 as f32 && y < self.y1 as f32
     }
 
+    /// Whether the left or the right border of an image `width` wide cuts it, not both.
+    pub fn cut_by_one_side(&self, width: u32) -> bool {
+        (self.x0 == 0) != (self.x1 >= width)
+    }
+
     /// True when enough of the region is moving by three-frame differencing (vigil mode):
     /// a target, not a ghost or a stopped object.
     pub fn is_moving(&self) -> bool {

@@ -721,6 +721,40 @@ pub fn vehicle_whole(
         .or_else(|| holding_region(at, None, max_area, regions, votes, part_in_view))
 }
 
+/// Rule 54 (`tracking.entry_regions`): the region a track coming into view at a side
+/// takes when its template matched no region: the track's box reaches the left or right
+/// border of an image `width` wide, its velocity points inward from that border (over
+/// [`EXIT_SPEED`]), and a moving region cut by the same border holds the centre of the
+/// template's matched box `at` and is larger than the track's box. That region is the
+/// part of the target now in view, whatever it votes: a car's front half in view stands
+/// like a person, so it votes `person` or nothing, and the region search, centred on it,
+/// does not find the template of the car's first slice at its inner edge. On car-stops
+/// seed 104, with rule 55, a car's track made from its first 28 columns in view kept that
+/// box, slid inward with its template and was lost while the car stood half in view.
+pub fn entry_region(t: &Track, at: &FBox, regions: &[Region], width: usize) -> Option<usize> {
+    let (b, v) = (&t.bbox, t.velocity);
+    let w = width as f32;
+    let from_left = if b.left <= ENTRY_MARGIN && v.0 > EXIT_SPEED {
+        true
+    } else if b.left + b.width >= w - ENTRY_MARGIN && v.0 < -EXIT_SPEED {
+        false
+    } else {
+        return None;
+    };
+    let centre = at.centre();
+    regions.iter().position(|r| {
+        let cut = if from_left {
+            r.x0 == 0
+        } else {
+            r.x1 as usize >= width
+        };
+        r.is_moving() && cut && r.holds_point(centre) && FBox::of_region(r).area() > b.area()
+    })
+}
+
+/// How near a side border, in px, a track's box reaches it for rule 54.
+const ENTRY_MARGIN: f32 = 0.5;
+
 /// The first moving region whose vote is `vote` (`None`: it votes nothing), is at most
 /// `max_area`, holds `at` and is `shaped` so.
 fn holding_region(
@@ -1781,6 +1815,39 @@ mod tests {
         p.velocity = velocity;
         let tc = TrackingConfig::default();
         Track::new(id, class, &p, planes, &tc, false, Template::default())
+    }
+
+    #[test]
+    fn a_track_coming_into_view_takes_its_part_in_view() {
+        use TargetClass::Vehicle;
+        // Car-stops seed 104, frame 43: a car's track made on its first 28 columns in view
+        // at the left (rows 141-176) matched 8 px on; the car's part in view is one region
+        // 36 x 52 from the border, which the region search, centred on it, missed.
+        let width = 320;
+        let first = region(0, 141, 28, 176, 600);
+        let at = fbox(8.0, 141.0, 28.0, 35.0);
+        let part = region(0, 125, 36, 177, 888);
+        let elsewhere = region(200, 100, 240, 140, 500);
+        let car = track_on(1, Vehicle, first, (3.7, -0.5));
+        assert_eq!(entry_region(&car, &at, &[elsewhere, part], width), Some(1));
+        // Not for a track going out, nor a region no larger than the box, one the border
+        // does not cut, or one that does not move.
+        let leaving = track_on(1, Vehicle, first, (-3.7, 0.0));
+        assert_eq!(entry_region(&leaving, &at, &[part], width), None);
+        let small = region(0, 141, 27, 176, 600);
+        assert_eq!(entry_region(&car, &at, &[small], width), None);
+        let uncut = region(1, 125, 37, 177, 888);
+        assert_eq!(entry_region(&car, &at, &[uncut], width), None);
+        let still = region(0, 125, 36, 177, 0);
+        assert_eq!(entry_region(&car, &at, &[still], width), None);
+        // At the right border, coming in leftwards, likewise.
+        let first = region(292, 141, 320, 176, 600);
+        let car = track_on(2, Vehicle, first, (-3.7, 0.0));
+        let at = fbox(284.0, 141.0, 28.0, 35.0);
+        let part = region(284, 125, 320, 177, 888);
+        assert_eq!(entry_region(&car, &at, &[part], width), Some(0));
+        let elsewhere_left = region(0, 125, 36, 177, 888);
+        assert_eq!(entry_region(&car, &at, &[elsewhere_left], width), None);
     }
 
     #[test]

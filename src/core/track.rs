@@ -722,7 +722,10 @@ pub fn vehicle_whole(
 }
 
 /// Rule 54 (`tracking.entry_regions`): the region a track coming into view at a side
-/// takes when its template matched no region: the track's box reaches the left or right
+/// takes when its template matched no region: the track is reported (a tentative track,
+/// made in clutter, is not grown so: on clutter seed 623 one on a tree's crown at the
+/// right border took the crown's region, 168 px wide, and came out of the clutter with
+/// it, 34 false boxes), its box reaches the left or right
 /// border of an image `width` wide, its velocity points inward from that border (over
 /// [`EXIT_SPEED`]), and a moving region cut by the same border holds the centre of the
 /// template's matched box `at` and is larger than the track's box. That region is the
@@ -732,6 +735,9 @@ pub fn vehicle_whole(
 /// seed 104, with rule 55, a car's track made from its first 28 columns in view kept that
 /// box, slid inward with its template and was lost while the car stood half in view.
 pub fn entry_region(t: &Track, at: &FBox, regions: &[Region], width: usize) -> Option<usize> {
+    if !t.reported {
+        return None;
+    }
     let (b, v) = (&t.bbox, t.velocity);
     let w = width as f32;
     let from_left = if b.left <= ENTRY_MARGIN && v.0 > EXIT_SPEED {
@@ -1828,8 +1834,14 @@ mod tests {
         let at = fbox(8.0, 141.0, 28.0, 35.0);
         let part = region(0, 125, 36, 177, 888);
         let elsewhere = region(200, 100, 240, 140, 500);
-        let car = track_on(1, Vehicle, first, (3.7, -0.5));
+        let mut car = track_on(1, Vehicle, first, (3.7, -0.5));
         assert_eq!(entry_region(&car, &at, &[elsewhere, part], width), Some(1));
+        car.reported = false;
+        assert_eq!(
+            entry_region(&car, &at, &[elsewhere, part], width),
+            None,
+            "tentative"
+        );
         // Not for a track going out, nor a region no larger than the box, one the border
         // does not cut, or one that does not move.
         let leaving = track_on(1, Vehicle, first, (-3.7, 0.0));

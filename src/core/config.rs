@@ -326,13 +326,6 @@ pub struct ClassifyConfig {
     pub entry_vehicle_growth: f32,
     /// Rule 36: the least height of such a region, as a share of the frame's height.
     pub entry_growth_min_height: f32,
-    /// Rule 55: a potential target whose region comes into view fast (rule 36's evidence,
-    /// two frames running), cut by one side border, not both, and whose histogram's peak
-    /// is `vehicle` is classified once it has persisted this many frames rather than
-    /// `t_class`, when the clutter map is past its warm-up or the region's inner edge came
-    /// in by at least the width it was first seen with (vigil mode only; 0 disables, else
-    /// at least 2).
-    pub entry_vehicle_t_class: u32,
     /// ...and when it is at least this share of the image height tall: a walker's feet
     /// and contact shadow, cut off from its upper body as it enters, are as wide and flat
     /// as a car (12 rows at 240; vigil mode only).
@@ -342,6 +335,13 @@ pub struct ClassifyConfig {
     /// into view is a tall slice from the first columns, so its history starts while it
     /// enters (vigil mode only; 0 disables).
     pub entry_person_aspect: f32,
+    /// Rule 55: a potential target whose region comes into view fast (rule 36's evidence,
+    /// two frames running), cut by one side border, not both, and whose histogram's peak
+    /// is `vehicle` is classified once it has persisted this many frames rather than
+    /// `t_class`, when the clutter map is past its warm-up or the region's inner edge came
+    /// in by at least the width it was first seen with (vigil mode only; 0 disables, else
+    /// at least 2).
+    pub entry_vehicle_t_class: u32,
     /// A motion region in view that ID(x) calls clutter votes vehicle when its height over
     /// width is below this, it covers at least `wide_vehicle_min_area` of the frame and is
     /// at least `entry_vehicle_min_height` tall: a fast car's region is ragged (its
@@ -417,11 +417,11 @@ impl Default for ClassifyConfig {
             entry_vehicle_aspect: 0.75,
             entry_vehicle_growth: 0.1,
             entry_growth_min_height: 0.1,
-            entry_vehicle_t_class: 2,
             wide_vehicle_aspect: 0.6,
             wide_vehicle_min_area: 0.027,
             entry_vehicle_min_height: 0.05,
             entry_person_aspect: 2.0,
+            entry_vehicle_t_class: 2,
             max_area_change: 2.0,
             entering_keeps_history: true,
             max_jump: 0.5,

@@ -722,38 +722,43 @@ pub fn vehicle_whole(
 }
 
 /// Rule 54 (`tracking.entry_regions`): the region a track coming into view at a side
-/// takes when its template matched no region: the track is reported (a tentative track,
+/// takes when its template matched no region. The track is reported (a tentative track,
 /// made in clutter, is not grown so: on clutter seed 623 one on a tree's crown at the
 /// right border took the crown's region, 168 px wide, and came out of the clutter with
-/// it, 34 false boxes), its box reaches the left or right
-/// border of an image `width` wide, its velocity points inward from that border (over
-/// [`EXIT_SPEED`]), and a moving region cut by the same border holds the centre of the
-/// template's matched box `at` and is larger than the track's box. That region is the
-/// part of the target now in view, whatever it votes: a car's front half in view stands
-/// like a person, so it votes `person` or nothing, and the region search, centred on it,
-/// does not find the template of the car's first slice at its inner edge. On car-stops
-/// seed 104, with rule 55, a car's track made from its first 28 columns in view kept that
-/// box, slid inward with its template and was lost while the car stood half in view.
+/// it, 34 false boxes); its box reaches, within [`ENTRY_MARGIN`], the left or right
+/// border of an image `width` wide, and its velocity points inward from that border (over
+/// [`EXIT_SPEED`]). The region moves, is cut by the same border, holds the centre of the
+/// template's matched box `at` and is larger than the track's box. It is the part of the
+/// target now in view, whatever it votes: a car's front half in view stands like a
+/// person, so it votes `person` or nothing, and the region search, centred on it, does
+/// not find the template of the car's first slice at its inner edge. On car-stops seed
+/// 104, with rule 55, a car's track made from its first 28 columns in view kept that box,
+/// slid inward with its template and was lost while the car stood half in view.
 pub fn entry_region(t: &Track, at: &FBox, regions: &[Region], width: usize) -> Option<usize> {
     if !t.reported {
         return None;
     }
     let (b, v) = (&t.bbox, t.velocity);
-    let w = width as f32;
-    let from_left = if b.left <= ENTRY_MARGIN && v.0 > EXIT_SPEED {
-        true
-    } else if b.left + b.width >= w - ENTRY_MARGIN && v.0 < -EXIT_SPEED {
-        false
+    let reaches = |side: Side| {
+        side.reached(
+            b.left - ENTRY_MARGIN,
+            b.left + b.width + ENTRY_MARGIN,
+            width,
+        )
+    };
+    let side = if v.0 > EXIT_SPEED {
+        Side::Left
+    } else if v.0 < -EXIT_SPEED {
+        Side::Right
     } else {
         return None;
     };
+    if !reaches(side) {
+        return None;
+    }
     let centre = at.centre();
     regions.iter().position(|r| {
-        let cut = if from_left {
-            r.x0 == 0
-        } else {
-            r.x1 as usize >= width
-        };
+        let cut = side.reached(r.x0 as f32, r.x1 as f32, width);
         r.is_moving() && cut && r.holds_point(centre) && FBox::of_region(r).area() > b.area()
     })
 }

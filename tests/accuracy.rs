@@ -160,6 +160,36 @@ fn clutter_makes_no_target() {
     );
 }
 
+/// Rule 56: on clutter seeds 656 and 829 a gust breaks a fragment off the crown's edge,
+/// where the crown, one large region that persists, never dropped a transient; the map
+/// must learn the crown from that persistent region, or the fragment is reported.
+#[test]
+fn a_crown_fragment_a_gust_breaks_off_is_not_reported() {
+    let boxes = |config: &CoreConfig| -> Vec<usize> {
+        [656, 829]
+            .map(|seed| {
+                run_scene("clutter", seed, config, &ClassifierModel::builtin())
+                    .pred
+                    .len()
+            })
+            .to_vec()
+    };
+    let with = boxes(&CoreConfig::default());
+    assert_eq!(
+        with,
+        vec![0, 0],
+        "crown fragments reported on seeds 656, 829"
+    );
+    let mut off = CoreConfig::default();
+    off.classify.clutter_persistent_frames = 0;
+    let without = boxes(&off);
+    println!("crown fragments without rule 56: {without:?} boxes");
+    assert!(
+        without.iter().all(|&b| b > 0),
+        "seeds 656 and 829 no longer test rule 56: {without:?}"
+    );
+}
+
 /// Reported ids on `r` that are false targets: on most of their frames their box overlaps
 /// no object at all (a box on the pedestrian that fits poorly is a false positive box,
 /// not a target the scene made).

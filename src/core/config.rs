@@ -371,6 +371,15 @@ pub struct ClassifyConfig {
     pub clutter_level: f32,
     /// Frames after which a transient counts half in the clutter map (its memory).
     pub clutter_half_life: f32,
+    /// Rule 56: a potential target that has persisted this many frames, was voted `other`
+    /// on at least half of them, and goes nowhere (its straightness under
+    /// `min_straightness`) counts in the clutter map every frame, as a transient does. A
+    /// swaying crown's fragments merge into one large region that persists, so temporal
+    /// consistency never drops it and the map never learnt where it lives; a fragment a
+    /// gust breaks off its edge was then born where the map saw nothing. Traffic merged
+    /// into one region persists too, but for fewer frames, and often unvoted (vigil mode
+    /// only; 0 disables).
+    pub clutter_persistent_frames: u32,
     /// Frames the clutter map learns before it can tell clutter from a quiet place: a
     /// target classified sooner is tentative.
     pub clutter_warmup: u32,
@@ -427,6 +436,7 @@ impl Default for ClassifyConfig {
             max_jump: 0.5,
             clutter_level: 2.0,
             clutter_half_life: 34.0,
+            clutter_persistent_frames: 60,
             clutter_warmup: 15,
             clutter_reach: 0.03,
             clutter_warmup_reach: 0.015,

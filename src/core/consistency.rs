@@ -142,6 +142,15 @@ impl Potential {
         }
     }
 
+    /// True when it is clutter that persists (rule 56 of docs/core.md): it has been seen
+    /// `frames` frames or more, ID(x) called it `other` on at least half of them, and it
+    /// goes nowhere (straightness under `min_straightness`). A swaying crown is one such
+    /// region, frame after frame.
+    pub fn persists_as_clutter(&self, frames: u32, min_straightness: f32) -> bool {
+        let other = self.hist[class_slot(TargetClass::Other)];
+        self.age >= frames.max(1) && 2 * other >= self.age && self.straightness() < min_straightness
+    }
+
     /// The potential target persisted into `region`. When the region's area changed by
     /// more than `max_area_change` times (either way; 0 disables), it is another object
     /// now (two merged, or one split off), and its history starts again from this region:
@@ -299,6 +308,39 @@ mod tests {
         q.extend(region(0, 20), f, human, 2.0, 0.0, 2);
         q.extend(region(0, 60), f, human, 0.0, 0.0, 3);
         assert_eq!((q.age, q.first_seq), (3, 1));
+    }
+
+    #[test]
+    fn clutter_that_sways_in_place_persists_as_clutter() {
+        let f = Features::default();
+        let other = Some(TargetClass::Other);
+        // A crown's region swaying 2 px to and fro: straightness 0 every other frame.
+        let mut crown = Potential::new(region(0, 10), f, other, 1);
+        for (k, x) in [2, 0, 2].into_iter().enumerate() {
+            crown.extend(region(x, x + 10), f, other, 2.0, 0.5, 2 + k as u64);
+        }
+        assert!(!crown.persists_as_clutter(5, 0.4), "seen 4 frames, not 5");
+        crown.extend(region(0, 10), f, other, 2.0, 0.5, 5);
+        assert!(crown.persists_as_clutter(5, 0.4));
+        // A region voted other that goes somewhere (a car ID(x) misjudges) does not.
+        let mut going = Potential::new(region(0, 10), f, other, 1);
+        for k in 1..5 {
+            going.extend(region(2 * k, 2 * k + 10), f, other, 2.0, 0.5, 1 + k as u64);
+        }
+        assert!(!going.persists_as_clutter(5, 0.4));
+        // Nor does a person swaying in place: only clutter counts as clutter.
+        let human = Some(TargetClass::Human);
+        let mut person = Potential::new(region(0, 10), f, human, 1);
+        for (k, x) in [2, 0, 2, 0].into_iter().enumerate() {
+            person.extend(region(x, x + 10), f, human, 2.0, 0.5, 2 + k as u64);
+        }
+        assert!(!person.persists_as_clutter(5, 0.4));
+        // Nor a region that mostly casts no vote (traffic merged across a border).
+        let mut unvoted = Potential::new(region(0, 10), f, other, 1);
+        for (k, x) in [2, 0, 2, 0].into_iter().enumerate() {
+            unvoted.extend(region(x, x + 10), f, None, 2.0, 0.5, 2 + k as u64);
+        }
+        assert!(!unvoted.persists_as_clutter(5, 0.4));
     }
 
     #[test]

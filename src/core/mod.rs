@@ -1126,10 +1126,8 @@ impl Core {
             } else if vigil {
                 // A fragment of a tracked target that vanishes is not clutter; one beside
                 // a tentative track is (the track may be foliage itself).
-                let r = &p.region;
-                let of_target = |t: &Track| t.reported && t.contains(r.cx, r.cy, 8.0);
-                if !self.tracks.iter().any(of_target) {
-                    self.clutter.add(r);
+                if !of_reported_track(&p.region, &self.tracks) {
+                    self.clutter.add(&p.region);
                 }
             }
         }
@@ -1143,6 +1141,17 @@ impl Core {
             }
         }
         std::mem::swap(&mut self.potentials, &mut self.next_potentials);
+        if vigil && cc.clutter_persistent_frames > 0 {
+            let (potentials, tracks) = (&self.potentials, &self.tracks);
+            let frames = cc.clutter_persistent_frames;
+            learn_persistent_clutter(
+                &mut self.clutter,
+                potentials,
+                tracks,
+                frames,
+                min_straightness,
+            );
+        }
         let relink = self.relinks();
         let relink_t_class = self.config.tracking.relink_t_class;
         let entry_t_class = if vigil { cc.entry_vehicle_t_class } else { 0 };
@@ -1601,6 +1610,33 @@ fn walker_over_vehicle<'a>(
     vehicle_shaped
         && lower.height() > upper.height()
         && walkers.any(|b| holds(b, upper) && !holds(b, lower))
+}
+
+/// Rule 56: clutter that persists counts in the clutter `map` each frame, as a dropped
+/// transient does, unless it is a fragment of a reported track. A crown swaying in one
+/// large region is never dropped, so without this the map never learnt where it lives,
+/// and a fragment a gust broke off the crown's edge was reported (clutter seeds 656, 829).
+fn learn_persistent_clutter(
+    map: &mut clutter::ClutterMap,
+    potentials: &[Potential],
+    tracks: &[Track],
+    frames: u32,
+    min_straightness: f32,
+) {
+    for p in potentials {
+        if p.persists_as_clutter(frames, min_straightness) && !of_reported_track(&p.region, tracks)
+        {
+            map.add(&p.region);
+        }
+    }
+}
+
+/// True when region `r` is centred in, or within 8 px of, a reported track's box: a
+/// fragment of a target, not clutter.
+fn of_reported_track(r: &Region, tracks: &[Track]) -> bool {
+    tracks
+        .iter()
+        .any(|t| t.reported && t.contains(r.cx, r.cy, 8.0))
 }
 
 /// A region is split only into people: every piece is classified a person, and the region

@@ -131,8 +131,9 @@ fn people_and_vehicles_are_classified() {
     );
 }
 
-fn clutter_boxes(config: &CoreConfig) -> Vec<usize> {
-    TARGET_BAR_SEEDS
+/// Target boxes reported on the clutter scene, per seed of `seeds`.
+fn clutter_boxes(seeds: impl Iterator<Item = u64>, config: &CoreConfig) -> Vec<usize> {
+    seeds
         .map(|seed| {
             run_scene("clutter", seed, config, &ClassifierModel::builtin())
                 .pred
@@ -143,7 +144,7 @@ fn clutter_boxes(config: &CoreConfig) -> Vec<usize> {
 
 #[test]
 fn clutter_makes_no_target() {
-    let boxes = clutter_boxes(&CoreConfig::default());
+    let boxes = clutter_boxes(TARGET_BAR_SEEDS, &CoreConfig::default());
     println!("clutter: target boxes reported per seed {boxes:?} (bar 0)");
     assert!(
         boxes.iter().all(|&b| b == 0),
@@ -152,7 +153,7 @@ fn clutter_makes_no_target() {
     // The clutter map is what holds them back: without it foliage is reported.
     let mut off = CoreConfig::default();
     off.classify.clutter_level = 0.0;
-    let without: usize = clutter_boxes(&off).iter().sum();
+    let without: usize = clutter_boxes(TARGET_BAR_SEEDS, &off).iter().sum();
     println!("clutter without the clutter map: {without} boxes");
     assert!(
         without > 0,
@@ -165,15 +166,7 @@ fn clutter_makes_no_target() {
 /// must learn the crown from that persistent region, or the fragment is reported.
 #[test]
 fn a_crown_fragment_a_gust_breaks_off_is_not_reported() {
-    let boxes = |config: &CoreConfig| -> Vec<usize> {
-        [656, 829]
-            .map(|seed| {
-                run_scene("clutter", seed, config, &ClassifierModel::builtin())
-                    .pred
-                    .len()
-            })
-            .to_vec()
-    };
+    let boxes = |config: &CoreConfig| clutter_boxes([656, 829].into_iter(), config);
     let with = boxes(&CoreConfig::default());
     assert_eq!(
         with,

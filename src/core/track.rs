@@ -739,13 +739,6 @@ pub fn entry_region(t: &Track, at: &FBox, regions: &[Region], width: usize) -> O
         return None;
     }
     let (b, v) = (&t.bbox, t.velocity);
-    let reaches = |side: Side| {
-        side.reached(
-            b.left - ENTRY_MARGIN,
-            b.left + b.width + ENTRY_MARGIN,
-            width,
-        )
-    };
     let side = if v.0 > EXIT_SPEED {
         Side::Left
     } else if v.0 < -EXIT_SPEED {
@@ -753,7 +746,11 @@ pub fn entry_region(t: &Track, at: &FBox, regions: &[Region], width: usize) -> O
     } else {
         return None;
     };
-    if !reaches(side) {
+    if !side.reached(
+        b.left - ENTRY_MARGIN,
+        b.left + b.width + ENTRY_MARGIN,
+        width,
+    ) {
         return None;
     }
     let centre = at.centre();

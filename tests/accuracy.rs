@@ -303,6 +303,30 @@ fn a_walker_a_car_passes_keeps_its_track() {
     );
 }
 
+/// Mixed-traffic seed 106: a car on the far road (ground-truth id 1, 61 frames) passes
+/// behind walkers near the camera, whose heads stand just under it in the image. Rule 57
+/// (`regions.join_spares_vehicles`) keeps the car's region and the walkers' apart; without
+/// it rule 12 joined them, the car had no region of its own and was boxed on 18 frames
+/// (44 with the rule, counted at IoU 0.5).
+#[test]
+fn a_car_behind_walkers_keeps_its_own_region() {
+    let car_frames = |spare: bool| {
+        let mut config = CoreConfig::default();
+        config.regions.join_spares_vehicles = spare;
+        let r = run_scene("mixed-traffic", 106, &config, &ClassifierModel::builtin());
+        matched_ids(&r, |g| g.id == 1).0
+    };
+    let (with, without) = (car_frames(true), car_frames(false));
+    println!(
+        "mixed-traffic 106: the far car matched on {with} of 61 frames ({without} without rule 57)"
+    );
+    assert!(with >= 40, "matched on {with} of 61 frames");
+    assert!(
+        without <= 25,
+        "without rule 57, matched on {without} of 61 frames"
+    );
+}
+
 /// Of `frames`, those on which a reported box pairs at IoU 0.5 with the run's first
 /// ground-truth object there (a scene with one car).
 fn frames_matched(r: &SceneRun, frames: std::ops::RangeInclusive<u64>) -> usize {

@@ -170,6 +170,10 @@ pub struct RegionsConfig {
     /// under it that is no person by its shape (height over width under
     /// `classify.entry_vehicle_aspect`): the walker stands behind a car.
     pub join_spares_walkers: bool,
+    /// ...and a region no person by its shape is not joined to a narrower region under it
+    /// that is at least as tall as wide and as tall as it (rule 57): the walker stands in
+    /// front of a car farther off.
+    pub join_spares_vehicles: bool,
     /// Split a region into people at the dips of its vertical projection (vigil mode;
     /// Haritaoglu et al., W4, 2000): people walking side by side are one region, joined by
     /// their contact shadows and feet. Runs of columns whose foreground count is at least
@@ -266,6 +270,7 @@ impl Default for RegionsConfig {
             join_gap: 0.25,
             join_max_rows: 6,
             join_spares_walkers: true,
+            join_spares_vehicles: true,
             split_dip: 0.35,
             split_tall: 0.5,
             split_min_height: 12,

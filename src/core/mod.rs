@@ -651,7 +651,8 @@ impl Core {
                     tracks.iter().filter(walker).map(|t| &t.bbox)
                 };
                 let apart = |upper: &Region, lower: &Region| {
-                    rc.join_spares_walkers && walker_over_vehicle(upper, lower, walkers(), aspect)
+                    (rc.join_spares_walkers && walker_over_vehicle(upper, lower, walkers(), aspect))
+                        || (rc.join_spares_vehicles && vehicle_over_walker(upper, lower, aspect))
                 };
                 join_stacked(&mut self.regions, gap, rows, apart);
             }
@@ -1612,6 +1613,18 @@ fn walker_over_vehicle<'a>(
         && walkers.any(|b| holds(b, upper) && !holds(b, lower))
 }
 
+/// Rule 57: a walker seen in front of a car farther off stands below it in the image and
+/// is not the car's lower part (vigil mode, `regions.join_spares_vehicles`): `upper` is no
+/// person by its shape (its height over width under `aspect`,
+/// `classify.entry_vehicle_aspect`), and `lower` is narrower and at least as tall as wide.
+/// A walker's own pieces are the other way round: a head or torso that is wide is narrower
+/// than the legs under it, and legs that are wide are under a taller torso.
+fn vehicle_over_walker(upper: &Region, lower: &Region, aspect: f32) -> bool {
+    let vehicle_shaped = (upper.height() as f32) < aspect * upper.width() as f32;
+    let walker_shaped = lower.width() < upper.width() && lower.height() >= lower.width();
+    vehicle_shaped && walker_shaped && lower.height() >= upper.height()
+}
+
 /// Rule 56: clutter that persists counts in the clutter `map` each frame, as a dropped
 /// transient does, unless it is a fragment of a reported track. A crown swaying in one
 /// large region is never dropped, so without this the map never learnt where it lives,
@@ -2177,6 +2190,41 @@ mod tests {
             ..tracked
         };
         assert!(!apart(&car, both));
+    }
+
+    #[test]
+    fn a_walker_in_front_of_a_car_is_not_joined_to_it() {
+        // A car 40x16 farther off at 100..140 x 80..96 and, 2 rows under it, the walker
+        // in front of it, 8x22 (its head just under the car's wheels).
+        let (car, walker) = (region(100, 80, 140, 96), region(110, 98, 118, 120));
+        let aspect = 0.75;
+        assert!(vehicle_over_walker(&car, &walker, aspect));
+        let mut rs = vec![car, walker];
+        join_stacked(&mut rs, 0.25, 6, |u, l| vehicle_over_walker(u, l, aspect));
+        assert_eq!(rs.len(), 2);
+        // Without the rule: one region, as rule 12 joins it.
+        join_stacked(&mut rs, 0.25, 6, |_, _| false);
+        assert_eq!(rs.len(), 1);
+        // A walker's own pieces are joined: a wide torso over longer legs is narrower
+        // than them...
+        assert!(!vehicle_over_walker(
+            &region(10, 0, 26, 12),
+            &region(8, 14, 28, 40),
+            aspect
+        ));
+        // ...and wide legs are under a taller torso, not standing as a person does.
+        assert!(!vehicle_over_walker(
+            &region(10, 0, 20, 30),
+            &region(8, 33, 22, 40),
+            aspect
+        ));
+        // A swaying crown over a short narrow piece of foliage or trunk: the piece is
+        // shorter than the crown, so no walker in front of it (clutter seeds 520, 779).
+        assert!(!vehicle_over_walker(
+            &region(0, 0, 135, 86),
+            &region(60, 88, 74, 107),
+            aspect
+        ));
     }
 
     /// The regions of `img` after splitting by the default rule and the classifier.

@@ -1607,8 +1607,7 @@ fn walker_over_vehicle<'a>(
     aspect: f32,
 ) -> bool {
     let holds = |b: &FBox, r: &Region| b.contains(r.cx, r.cy, 0.0);
-    let vehicle_shaped = (lower.height() as f32) < aspect * lower.width() as f32;
-    vehicle_shaped
+    vehicle_shaped(lower, aspect)
         && lower.height() > upper.height()
         && walkers.any(|b| holds(b, upper) && !holds(b, lower))
 }
@@ -1616,13 +1615,20 @@ fn walker_over_vehicle<'a>(
 /// Rule 57: a walker seen in front of a car farther off stands below it in the image and
 /// is not the car's lower part (vigil mode, `regions.join_spares_vehicles`): `upper` is no
 /// person by its shape (its height over width under `aspect`,
-/// `classify.entry_vehicle_aspect`), and `lower` is narrower and at least as tall as wide.
-/// A walker's own pieces are the other way round: a head or torso that is wide is narrower
-/// than the legs under it, and legs that are wide are under a taller torso.
+/// `classify.entry_vehicle_aspect`), and `lower` is narrower, at least as tall as wide,
+/// and at least as tall as `upper` (the walker is nearer; a short piece under a swaying
+/// crown is foliage). A walker's own pieces are the other way round: a head or torso that
+/// is wide is narrower than the legs under it, and legs that are wide are under a taller
+/// torso.
 fn vehicle_over_walker(upper: &Region, lower: &Region, aspect: f32) -> bool {
-    let vehicle_shaped = (upper.height() as f32) < aspect * upper.width() as f32;
     let walker_shaped = lower.width() < upper.width() && lower.height() >= lower.width();
-    vehicle_shaped && walker_shaped && lower.height() >= upper.height()
+    vehicle_shaped(upper, aspect) && walker_shaped && lower.height() >= upper.height()
+}
+
+/// True when `r` is no person by its shape: its height under `aspect` x its width
+/// (`classify.entry_vehicle_aspect`), as the stacked-join guards of rules 33 and 57 test it.
+fn vehicle_shaped(r: &Region, aspect: f32) -> bool {
+    (r.height() as f32) < aspect * r.width() as f32
 }
 
 /// Rule 56: clutter that persists counts in the clutter `map` each frame, as a dropped

@@ -578,9 +578,10 @@ pub struct TrackingConfig {
     pub exit_turn: f32,
     /// A person track whose region is shorter than `1 - keep_height` times the tallest
     /// box the track has taken from a region lately (fading as `regrow_half_life` says),
-    /// with its bottom where the track's box had its bottom, keeps its feet and that
-    /// height (rule 39; vigil mode; 0 disables): a slow, distant walker's upper body
-    /// barely changes from one frame to the next, and its region is often its legs alone.
+    /// with its bottom where the track's box, itself not that short, had its bottom,
+    /// keeps its feet and that height (rule 39; vigil mode; 0 disables): a slow, distant
+    /// walker's upper body barely changes from one frame to the next, and its region is
+    /// often its legs alone.
     pub keep_height: f32,
     /// A track whose matched region a track of another class claims too (a car passing
     /// a walker) does not update its template that frame (rule 40; vigil mode): the IIR

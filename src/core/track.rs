@@ -226,12 +226,16 @@ fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
 /// `tall` (the tallest the track has been lately) and its bottom is where `last`'s was
 /// (within a tenth of `tall`, or 2 px), grown upward to `tall`: the region is the walker's
 /// legs, its upper body too still to difference (a distant walker at half a pixel a frame),
-/// and its feet are where the walker stands. `keep` 0 leaves every box as it is.
+/// and its feet are where the walker stands. Only when `last` was that tall itself: the
+/// bottom of a box already short is no walker's feet (a walker whose legs went missing
+/// against the ground has a box of its torso, and the next region, the torso again, was
+/// grown upward over the wall above its head). `keep` 0 leaves every box as it is.
 pub(crate) fn feet_kept(b: FBox, last: &FBox, tall: f32, keep: f32) -> FBox {
     let bottom = b.top + b.height;
     let feet = last.top + last.height;
     let short = b.height < (1.0 - keep) * tall;
-    if keep > 0.0 && short && (bottom - feet).abs() <= (0.1 * tall).max(2.0) {
+    let stood = last.height >= (1.0 - keep) * tall;
+    if keep > 0.0 && short && stood && (bottom - feet).abs() <= (0.1 * tall).max(2.0) {
         FBox {
             top: bottom - tall,
             height: tall,
@@ -1560,6 +1564,14 @@ mod tests {
         };
         assert_eq!(feet_kept(upper, &last, 15.0, 0.2), upper);
         assert_eq!(feet_kept(legs, &last, 15.0, 0.0), legs);
+        // Light-switch seed 102, frames 69-70: a walker 68 rows tall lost its legs against
+        // the ground, its box the torso, 23 x 47 at rows 160-207; the next region, the
+        // torso again, 22 x 42, ends within a tenth of the height of that box's bottom.
+        // That bottom is the torso's, not the feet: the box is not grown upward over the
+        // wall above the head.
+        let torso_then = fbox(28.0, 160.0, 23.0, 47.0);
+        let torso = fbox(32.0, 160.0, 22.0, 42.0);
+        assert_eq!(feet_kept(torso, &torso_then, 68.0, 0.15), torso);
     }
 
     #[test]

@@ -327,8 +327,32 @@ fn a_car_behind_walkers_keeps_its_own_region() {
     );
 }
 
+/// On behind-pole seed 101 the walker passes behind a parked car on frames 162-217, its
+/// lower half hidden. With rule 58 (`tracking.hidden_lower_part`) its track takes the
+/// region of its upper half, the box of its part in view, once the template's legs no
+/// longer look like what stands there. Without it the track kept the whole walker's box
+/// over the car and missed IoU 0.5 on most of those frames.
+#[test]
+fn a_walker_behind_a_parked_car_is_boxed_by_its_part_in_view() {
+    let hidden_frames = |hidden: bool| {
+        let mut config = CoreConfig::default();
+        config.tracking.hidden_lower_part = hidden;
+        let r = run_scene("behind-pole", 101, &config, &ClassifierModel::builtin());
+        frames_matched(&r, 162..=217)
+    };
+    let (with, without) = (hidden_frames(true), hidden_frames(false));
+    println!(
+        "behind-pole 101: the walker behind the car matched on {with} of 56 frames ({without} without rule 58)"
+    );
+    assert!(with >= 50, "matched on {with} of 56 frames");
+    assert!(
+        without <= 20,
+        "without rule 58, matched on {without} of 56 frames"
+    );
+}
+
 /// Of `frames`, those on which a reported box pairs at IoU 0.5 with the run's first
-/// ground-truth object there (a scene with one car).
+/// ground-truth object there (a scene with one car or one walker).
 fn frames_matched(r: &SceneRun, frames: std::ops::RangeInclusive<u64>) -> usize {
     frames
         .filter(|&f| {

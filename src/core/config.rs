@@ -583,6 +583,15 @@ pub struct TrackingConfig {
     /// walker's upper body barely changes from one frame to the next, and its region is
     /// often its legs alone.
     pub keep_height: f32,
+    /// Rule 58: a person track whose matched region is the top of the template's box,
+    /// [`HIDDEN_MIN_RATIO`](super::track::HIDDEN_MIN_RATIO) of the track's box or more
+    /// (smaller than a region it otherwise takes), takes the region's box when the
+    /// template's rows under the region differ from the image there by more than
+    /// [`HIDDEN_ERROR_FACTOR`](super::track::HIDDEN_ERROR_FACTOR) times its rows in the
+    /// region, plus [`HIDDEN_ERROR_MARGIN`](super::track::HIDDEN_ERROR_MARGIN) grey
+    /// levels (vigil mode): the walker's lower part is hidden behind something standing
+    /// in front of it (a parked car), and its box is its part in view.
+    pub hidden_lower_part: bool,
     /// A track whose matched region a track of another class claims too (a car passing
     /// a walker) does not update its template that frame (rule 40; vigil mode): the IIR
     /// update would mix the car into the walker's template, and the walker's track would
@@ -696,6 +705,7 @@ impl Default for TrackingConfig {
             cover_search: true,
             exit_turn: 2.0,
             keep_height: 0.15,
+            hidden_lower_part: true,
             hold_mixed_template: true,
             twin_frames: 5,
             twin_max_growth: 1.3,

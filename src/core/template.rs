@@ -121,6 +121,32 @@ impl Template {
         self.weights.iter().sum()
     }
 
+    /// The weighted mean absolute grey difference between the template placed with its
+    /// top-left at `(left, top)` and the image, over its samples in the template's pixel
+    /// rows `rows.0..rows.1` that are target (weight at least [`MIN_WEIGHT`]) and inside
+    /// the image; `None` when there are none.
+    pub fn mean_error(&self, p: Planes, left: i32, top: i32, rows: (u32, u32)) -> Option<f32> {
+        let (mut sum, mut sw) = (0.0f32, 0.0f32);
+        for j in 0..self.rows {
+            let by = j * self.step;
+            if by < rows.0 || by >= rows.1 {
+                continue;
+            }
+            for i in 0..self.cols {
+                let k = (j * self.cols + i) as usize;
+                let w = self.weights[k];
+                let Some(idx) = index(p, left + (i * self.step) as i32, top + by as i32) else {
+                    continue;
+                };
+                if w >= MIN_WEIGHT {
+                    sum += w * (self.values[k] - f32::from(p.image[idx])).abs();
+                    sw += w;
+                }
+            }
+        }
+        (sw > 0.0).then(|| sum / sw)
+    }
+
     /// Weighted NCC of the template with the image patch whose top-left is `(left, top)`.
     /// Samples outside the image do not count. Patches without structure (a uniformly
     /// shaded car) are scored on their mean difference instead, so they still match.
@@ -932,6 +958,43 @@ mod tests {
         let (s, x, y) = t.search(p2, 10, 8, 3);
         assert_eq!((x, y), (12, 9));
         assert!(s > 0.99);
+    }
+
+    #[test]
+    fn mean_error_compares_the_template_rows_asked_for() {
+        let (img, mot) = scene(10, 8);
+        let p = Planes {
+            image: &img,
+            motion: &mot,
+            width: 40,
+            height: 30,
+        };
+        let mut t = Template::default();
+        t.train(p, 10, 8, 8, 10, 24, Crop::default());
+        assert_eq!(t.mean_error(p, 10, 8, (0, 10)), Some(0.0));
+        // Something plain, grey 200, stands in front of the blob's lower four rows.
+        let mut hidden = img.clone();
+        for y in 14..18 {
+            hidden[y * 40 + 10..y * 40 + 18].fill(200);
+        }
+        let q = Planes {
+            image: &hidden,
+            ..p
+        };
+        assert_eq!(t.mean_error(q, 10, 8, (0, 6)), Some(0.0));
+        let expected = (6..10)
+            .flat_map(|j| (0..8).map(move |i| 200.0 - (30 + 17 * ((i * 3 + j * 5) % 7)) as f32))
+            .sum::<f32>()
+            / 32.0;
+        let below = t.mean_error(q, 10, 8, (6, 10)).unwrap();
+        assert!(
+            (below - expected).abs() < 1e-3,
+            "{below} against {expected}"
+        );
+        // Rows past the template, or samples that are not target, give nothing.
+        assert_eq!(t.mean_error(q, 10, 8, (10, 20)), None);
+        t.weights.fill(0.0);
+        assert_eq!(t.mean_error(q, 10, 8, (0, 10)), None);
     }
 
     #[test]

@@ -656,6 +656,19 @@ pub fn lone_match(t: &Track, r: usize, region: &Region, score: f32) -> Match {
 const REGION_MIN_RATIO: f32 = 0.4;
 const REGION_MAX_RATIO: f32 = 2.5;
 
+/// Rule 58: the least share of a person track's box that the region of its part in view
+/// over a hidden lower part may be (`tracking.hidden_lower_part`).
+pub const HIDDEN_MIN_RATIO: f32 = 0.2;
+/// ...the template's rows under that region differ from the image by more than this many
+/// times its rows in it...
+pub const HIDDEN_ERROR_FACTOR: f32 = 2.0;
+/// ...plus this many grey levels (a little noise on a still, plain background is no
+/// occluder).
+pub const HIDDEN_ERROR_MARGIN: f32 = 8.0;
+/// ...and the region's top is within this many pixels of the template's, its bottom at
+/// least this many rows above the template's bottom and below its top.
+const HIDDEN_ROWS: f32 = 4.0;
+
 /// Pixels a region's box may fall short of the template's matched box, a side, and still
 /// count as holding it (the halo of the smoothing comes and goes).
 const REGROW_MARGIN: f32 = 2.0;
@@ -1095,6 +1108,25 @@ impl Track {
         dx.hypot(dy) >= reach && net > 0.0 && (0..steps).all(|k| along(k) >= min)
     }
 
+    /// Rule 58: true when motion region `r`, matched with the template's top-left at `m`,
+    /// is the template's top and the template's rows under it no longer look like the
+    /// image there (`HIDDEN_ERROR_FACTOR`, `HIDDEN_ERROR_MARGIN`): the target's lower
+    /// part is behind something standing in front of it. Its legs merely close to the
+    /// ground's grey still look like the template's legs.
+    fn lower_part_hidden(&self, p: Planes, m: &Match, r: &Region) -> bool {
+        let t = &self.template;
+        let cut = r.y1 as f32 - m.top as f32;
+        let top_kept = (r.y0 as f32 - m.top as f32).abs() <= HIDDEN_ROWS;
+        if !top_kept || cut < HIDDEN_ROWS || cut > t.height as f32 - HIDDEN_ROWS {
+            return false;
+        }
+        let cut = cut as u32;
+        let seen = t.mean_error(p, m.left, m.top, (0, cut));
+        let below = t.mean_error(p, m.left, m.top, (cut, t.height));
+        matches!((seen, below), (Some(seen), Some(below))
+            if below > HIDDEN_ERROR_FACTOR * seen + HIDDEN_ERROR_MARGIN)
+    }
+
     fn push_trajectory(&mut self) {
         let (x, y) = self.bbox.centre();
         self.trajectory[self.traj_next] = Point { x, y };
@@ -1132,17 +1164,19 @@ impl Track {
                 self.peak_area = 0.0;
                 self.peak_height = 0.0;
             }
+            let hidden = vigil && tc.hidden_lower_part && self.class == TargetClass::Human;
             let region_box = region
                 .filter(|_| !claim.shared && (!m.inside || own || m.exit))
-                .map(|r| FBox::of_region(&r))
-                .filter(|b| {
-                    let ratio = b.area() / self.bbox.area().max(1.0);
+                .filter(|r| {
+                    let ratio = FBox::of_region(r).area() / self.bbox.area().max(1.0);
                     (REGION_MIN_RATIO..=REGION_MAX_RATIO).contains(&ratio)
                         || !vigil
                         || m.regrow
                         || m.shed
                         || m.exit
-                });
+                        || (hidden && ratio >= HIDDEN_MIN_RATIO && self.lower_part_hidden(p, &m, r))
+                })
+                .map(|r| FBox::of_region(&r));
             let crop = if tc.motion_crop {
                 Crop::from_velocity(self.velocity.0, self.velocity.1)
             } else {

@@ -920,6 +920,16 @@ fn index(p: Planes, x: i32, y: i32) -> Option<usize> {
 mod tests {
     use super::*;
 
+    /// The planes of a 40x30 `scene`.
+    fn planes<'a>(image: &'a [u8], motion: &'a [u8]) -> Planes<'a> {
+        Planes {
+            image,
+            motion,
+            width: 40,
+            height: 30,
+        }
+    }
+
     /// A 40x30 image with a textured 8x10 blob at (x, y).
     fn scene(x: i32, y: i32) -> (Vec<u8>, Vec<u8>) {
         let (w, h) = (40usize, 30usize);
@@ -938,23 +948,13 @@ mod tests {
     #[test]
     fn finds_the_moved_blob() {
         let (img, mot) = scene(10, 8);
-        let p = Planes {
-            image: &img,
-            motion: &mot,
-            width: 40,
-            height: 30,
-        };
+        let p = planes(&img, &mot);
         let mut t = Template::default();
         t.train(p, 10, 8, 8, 10, 24, Crop::default());
         assert_eq!((t.step, t.cols, t.rows), (1, 8, 10));
         assert!((t.score(p, 10, 8) - 1.0).abs() < 1e-4);
         let (img2, mot2) = scene(12, 9);
-        let p2 = Planes {
-            image: &img2,
-            motion: &mot2,
-            width: 40,
-            height: 30,
-        };
+        let p2 = planes(&img2, &mot2);
         let (s, x, y) = t.search(p2, 10, 8, 3);
         assert_eq!((x, y), (12, 9));
         assert!(s > 0.99);
@@ -963,12 +963,7 @@ mod tests {
     #[test]
     fn mean_error_compares_the_template_rows_asked_for() {
         let (img, mot) = scene(10, 8);
-        let p = Planes {
-            image: &img,
-            motion: &mot,
-            width: 40,
-            height: 30,
-        };
+        let p = planes(&img, &mot);
         let mut t = Template::default();
         t.train(p, 10, 8, 8, 10, 24, Crop::default());
         assert_eq!(t.mean_error(p, 10, 8, (0, 10)), Some(0.0));
@@ -1000,12 +995,7 @@ mod tests {
     #[test]
     fn coarse_template_is_bounded_and_found() {
         let (img, mot) = scene(10, 8);
-        let p = Planes {
-            image: &img,
-            motion: &mot,
-            width: 40,
-            height: 30,
-        };
+        let p = planes(&img, &mot);
         let mut t = Template::default();
         t.train(p, 10, 8, 8, 10, 4, Crop::default());
         assert_eq!((t.step, t.cols, t.rows), (3, 3, 4));
@@ -1016,12 +1006,7 @@ mod tests {
     #[test]
     fn motion_crop_clears_trailing_strip() {
         let (img, mot) = scene(10, 8);
-        let p = Planes {
-            image: &img,
-            motion: &mot,
-            width: 40,
-            height: 30,
-        };
+        let p = planes(&img, &mot);
         let mut t = Template::default();
         t.train(p, 10, 8, 8, 10, 24, Crop { dx: 2, dy: 0 });
         assert_eq!(
@@ -1035,12 +1020,7 @@ mod tests {
     #[test]
     fn iir_update_is_gated_by_motion() {
         let (img, mut mot) = scene(10, 8);
-        let p = Planes {
-            image: &img,
-            motion: &mot,
-            width: 40,
-            height: 30,
-        };
+        let p = planes(&img, &mot);
         let mut t = Template::default();
         t.train(p, 10, 8, 8, 10, 24, Crop::default());
         let mut img2 = img.clone();
@@ -1048,12 +1028,7 @@ mod tests {
             *v = v.saturating_add(40);
         }
         mot[8 * 40 + 10] = 0;
-        let p2 = Planes {
-            image: &img2,
-            motion: &mot,
-            width: 40,
-            height: 30,
-        };
+        let p2 = planes(&img2, &mot);
         let before = t.values[0];
         let before1 = t.values[1];
         t.update(p2, 10, 8, 0.25, Crop::default());

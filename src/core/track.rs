@@ -233,8 +233,8 @@ fn centre_of(t: &Template, left: i32, top: i32) -> (f32, f32) {
 pub(crate) fn feet_kept(b: FBox, last: &FBox, tall: f32, keep: f32) -> FBox {
     let bottom = b.top + b.height;
     let feet = last.top + last.height;
-    let short = b.height < (1.0 - keep) * tall;
-    let stood = last.height >= (1.0 - keep) * tall;
+    let least = (1.0 - keep) * tall;
+    let (short, stood) = (b.height < least, last.height >= least);
     if keep > 0.0 && short && stood && (bottom - feet).abs() <= (0.1 * tall).max(2.0) {
         FBox {
             top: bottom - tall,
@@ -1167,8 +1167,9 @@ impl Track {
             let hidden = vigil && tc.hidden_lower_part && self.class == TargetClass::Human;
             let region_box = region
                 .filter(|_| !claim.shared && (!m.inside || own || m.exit))
-                .filter(|r| {
-                    let ratio = FBox::of_region(r).area() / self.bbox.area().max(1.0);
+                .map(|r| (r, FBox::of_region(&r)))
+                .filter(|(r, b)| {
+                    let ratio = b.area() / self.bbox.area().max(1.0);
                     (REGION_MIN_RATIO..=REGION_MAX_RATIO).contains(&ratio)
                         || !vigil
                         || m.regrow
@@ -1176,7 +1177,7 @@ impl Track {
                         || m.exit
                         || (hidden && ratio >= HIDDEN_MIN_RATIO && self.lower_part_hidden(p, &m, r))
                 })
-                .map(|r| FBox::of_region(&r));
+                .map(|(_, b)| b);
             let crop = if tc.motion_crop {
                 Crop::from_velocity(self.velocity.0, self.velocity.1)
             } else {
